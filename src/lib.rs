@@ -17,5 +17,6 @@ pub mod mesh;
 pub mod metrics;
 pub mod planner;
 pub mod score;
+pub mod service;
 pub mod shapes;
 pub mod wrench;

@@ -1,0 +1,80 @@
+//! The parsed-mesh cache: meshes with their BVH, bounded by an estimate of their memory
+//! (`--cache-bytes`). Concurrent requests for one uncached mesh parse it once (moka's
+//! single-flight `try_get_with`).
+
+use crate::mesh::Mesh;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+
+/// Estimated heap bytes of a parsed mesh: vertices, triangles, per-triangle normals and
+/// areas, adjacency and the BVH (about one node per triangle).
+pub fn mesh_weight(mesh: &Mesh) -> u64 {
+    let v = mesh.vertices().len() as u64;
+    let t = mesh.triangles().len() as u64;
+    v * (24 + 24) + t * (12 + 24 + 8 + 12 + 96)
+}
+
+/// Hit and miss counters of the cache.
+#[derive(Debug, Default)]
+pub struct CacheStats {
+    /// Lookups answered from the cache.
+    pub hits: AtomicU64,
+    /// Lookups that parsed the mesh.
+    pub misses: AtomicU64,
+}
+
+/// A bounded cache of parsed meshes by id.
+#[derive(Clone)]
+pub struct MeshCache {
+    cache: moka::future::Cache<String, Arc<Mesh>>,
+    stats: Arc<CacheStats>,
+}
+
+impl MeshCache {
+    /// A cache holding at most about `max_bytes` of parsed meshes.
+    pub fn new(max_bytes: u64) -> Self {
+        let cache = moka::future::Cache::builder()
+            .max_capacity(max_bytes)
+            .weigher(|_k: &String, m: &Arc<Mesh>| mesh_weight(m).min(u32::MAX as u64) as u32)
+            .build();
+        Self {
+            cache,
+            stats: Arc::default(),
+        }
+    }
+
+    /// The counters.
+    pub fn stats(&self) -> &CacheStats {
+        &self.stats
+    }
+
+    /// Entries and their weighted size (bytes), after pending maintenance.
+    pub async fn usage(&self) -> (u64, u64) {
+        self.cache.run_pending_tasks().await;
+        (self.cache.entry_count(), self.cache.weighted_size())
+    }
+
+    /// The cached mesh, or the result of `load` (run once however many callers wait).
+    pub async fn get_or_load<E, F>(&self, id: &str, load: F) -> Result<Arc<Mesh>, Arc<E>>
+    where
+        E: Send + Sync + 'static,
+        F: std::future::Future<Output = Result<Arc<Mesh>, E>>,
+    {
+        if let Some(m) = self.cache.get(id).await {
+            self.stats.hits.fetch_add(1, Ordering::Relaxed);
+            return Ok(m);
+        }
+        self.stats.misses.fetch_add(1, Ordering::Relaxed);
+        self.cache.try_get_with(id.to_string(), load).await
+    }
+
+    /// Puts a mesh parsed elsewhere (by an upload).
+    pub async fn insert(&self, id: &str, mesh: Arc<Mesh>) {
+        self.cache.insert(id.to_string(), mesh).await;
+    }
+
+    /// Drops a mesh.
+    pub async fn remove(&self, id: &str) {
+        self.cache.invalidate(id).await;
+    }
+}

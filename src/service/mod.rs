@@ -1,0 +1,381 @@
+//! The service layer: one implementation of every operation of `graspd serve`, shared by the
+//! gRPC adapter ([`crate::grpc`]) and the REST adapter ([`crate::rest`]).
+//!
+//! It owns the mesh store ([`MeshStore`]), the parsed-mesh cache ([`MeshCache`]) and the
+//! compute pool ([`ComputePool`]). Compute runs only on the pool; results come back through
+//! bounded channels or the coalescing [`EventQueue`], so a slow client slows only its own
+//! stream, and a dropped stream stops its computation.
+
+mod cache;
+mod compute;
+mod error;
+mod events;
+mod store;
+mod types;
+mod upload;
+
+pub use cache::{mesh_weight, CacheStats, MeshCache};
+pub use compute::{ComputePool, ComputeStats};
+pub use error::ServiceError;
+pub use events::EventQueue;
+pub use store::{valid_id, LocalStore, MeshStore, StoreError};
+pub use types::{
+    ItemError, ListMeshesRequest, MeshId, MeshInfo, MeshPage, PlanCall, PlanStreamEvent,
+    PlanSummary, ScoreItem, ScoreRequest, UploadMeta, DEFAULT_PAGE_SIZE, MAX_PAGE_SIZE,
+};
+
+use crate::mesh::{LoadOptions, Mesh, MeshLimits};
+use futures::stream::{BoxStream, FuturesUnordered, StreamExt};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
+
+/// Settings of the service layer.
+#[derive(Debug, Clone)]
+pub struct ServiceConfig {
+    /// Compute threads (0: one per core).
+    pub compute_threads: usize,
+    /// Budget of the parsed-mesh cache (bytes, estimated).
+    pub cache_bytes: u64,
+    /// Caps on uploaded meshes (bytes, triangles, vertices).
+    pub mesh_limits: MeshLimits,
+    /// Largest number of grasps in one score request.
+    pub max_grasps_per_request: usize,
+    /// Score jobs of one request in flight at once (its share of the pool).
+    pub score_in_flight: usize,
+}
+
+impl Default for ServiceConfig {
+    fn default() -> Self {
+        Self {
+            compute_threads: 0,
+            cache_bytes: 1 << 30,
+            mesh_limits: MeshLimits::default(),
+            max_grasps_per_request: 10_000,
+            score_in_flight: 8,
+        }
+    }
+}
+
+/// The service: cheap to clone (everything is shared).
+#[derive(Clone)]
+pub struct Service {
+    inner: Arc<Inner>,
+}
+
+struct Inner {
+    config: ServiceConfig,
+    store: Arc<dyn MeshStore>,
+    cache: MeshCache,
+    pool: ComputePool,
+    ready: AtomicBool,
+    parses: AtomicU64,
+}
+
+/// Sets a cancel flag when dropped: owned by a response stream, so a client that goes away
+/// stops the computation behind it.
+struct CancelOnDrop(Arc<AtomicBool>);
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}
+
+impl Service {
+    /// A service over `store`.
+    pub fn new(config: ServiceConfig, store: Arc<dyn MeshStore>) -> Result<Self, ServiceError> {
+        let pool = ComputePool::new(config.compute_threads)?;
+        let cache = MeshCache::new(config.cache_bytes);
+        Ok(Self {
+            inner: Arc::new(Inner {
+                config,
+                store,
+                cache,
+                pool,
+                ready: AtomicBool::new(false),
+                parses: AtomicU64::new(0),
+            }),
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ServiceConfig {
+        &self.inner.config
+    }
+
+    /// The store.
+    pub fn store(&self) -> &Arc<dyn MeshStore> {
+        &self.inner.store
+    }
+
+    /// The cache.
+    pub fn cache(&self) -> &MeshCache {
+        &self.inner.cache
+    }
+
+    /// The compute pool.
+    pub fn pool(&self) -> &ComputePool {
+        &self.inner.pool
+    }
+
+    /// Meshes parsed from the store so far (cache misses that really parsed).
+    pub fn parses(&self) -> u64 {
+        self.inner.parses.load(Ordering::Relaxed)
+    }
+
+    /// Whether the service takes traffic (readiness; gRPC health follows it).
+    pub fn is_ready(&self) -> bool {
+        self.inner.ready.load(Ordering::Relaxed)
+    }
+
+    /// Sets readiness.
+    pub fn set_ready(&self, ready: bool) {
+        self.inner.ready.store(ready, Ordering::Relaxed);
+    }
+
+    fn check_id(id: &str) -> Result<(), ServiceError> {
+        if valid_id(id) {
+            Ok(())
+        } else {
+            Err(ServiceError::invalid(
+                "mesh_id",
+                format!("{id:?} is not a mesh id: ids are 32 lowercase hex digits, as returned by UploadMesh / POST /v1/meshes"),
+            ))
+        }
+    }
+
+    /// `GetMesh`: the stored mesh's metadata and report.
+    pub async fn get_mesh(&self, id: &str) -> Result<MeshInfo, ServiceError> {
+        Self::check_id(id)?;
+        self.inner
+            .store
+            .info(id)
+            .await?
+            .ok_or_else(|| ServiceError::NotFound {
+                what: "mesh",
+                id: id.into(),
+            })
+    }
+
+    /// `ListMeshes`: a page of meshes in id order.
+    pub async fn list_meshes(&self, req: &ListMeshesRequest) -> Result<MeshPage, ServiceError> {
+        let size = req.page_size.unwrap_or(DEFAULT_PAGE_SIZE);
+        if size == 0 || size > MAX_PAGE_SIZE {
+            return Err(ServiceError::invalid(
+                "page_size",
+                format!("must be between 1 and {MAX_PAGE_SIZE}, got {size}"),
+            ));
+        }
+        let after = req.page_token.as_deref().filter(|t| !t.is_empty());
+        if let Some(t) = after {
+            if !valid_id(t) {
+                return Err(ServiceError::invalid(
+                    "page_token",
+                    "not a token returned as next_page_token by a previous page",
+                ));
+            }
+        }
+        let mut meshes = Vec::new();
+        let mut cursor = after.map(str::to_string);
+        let mut exhausted = false;
+        while meshes.len() < size as usize && !exhausted {
+            let batch = self
+                .inner
+                .store
+                .list(cursor.as_deref(), size as usize)
+                .await?;
+            exhausted = batch.len() < size as usize;
+            cursor = batch.last().map(|m| m.id.clone()).or(cursor);
+            meshes.extend(
+                batch
+                    .into_iter()
+                    .filter(|m| req.name.as_ref().is_none_or(|n| &m.name == n)),
+            );
+        }
+        meshes.truncate(size as usize);
+        let next_page_token = if exhausted && meshes.len() < size as usize {
+            String::new()
+        } else {
+            meshes.last().map(|m| m.id.clone()).unwrap_or_default()
+        };
+        Ok(MeshPage {
+            meshes,
+            next_page_token,
+        })
+    }
+
+    /// `DeleteMesh`.
+    pub async fn delete_mesh(&self, id: &str) -> Result<(), ServiceError> {
+        Self::check_id(id)?;
+        self.inner.cache.remove(id).await;
+        if self.inner.store.delete(id).await? {
+            Ok(())
+        } else {
+            Err(ServiceError::NotFound {
+                what: "mesh",
+                id: id.into(),
+            })
+        }
+    }
+
+    /// The parsed mesh for `id`, from the cache or parsed once from the store.
+    pub async fn mesh(&self, id: &str) -> Result<Arc<Mesh>, ServiceError> {
+        let info = self.get_mesh(id).await?;
+        let this = self.clone();
+        let load =
+            async move {
+                let bytes = this.inner.store.read(&info.id).await?.ok_or_else(|| {
+                    ServiceError::NotFound {
+                        what: "mesh",
+                        id: info.id.clone(),
+                    }
+                })?;
+                let opts = LoadOptions {
+                    format: info.mesh_format(),
+                    units: info.mesh_units(),
+                    limits: this.inner.config.mesh_limits,
+                    name: Some(info.name.clone()).filter(|n| !n.is_empty()),
+                };
+                this.inner.parses.fetch_add(1, Ordering::Relaxed);
+                let mesh = this
+                    .inner
+                    .pool
+                    .run(move || Mesh::load_bytes(&bytes, &opts))
+                    .await??;
+                Ok::<_, ServiceError>(Arc::new(mesh))
+            };
+        self.inner
+            .cache
+            .get_or_load(id, load)
+            .await
+            .map_err(|e| (*e).clone())
+    }
+
+    /// `ScoreGrasps`: validates the request, then scores each grasp on the compute pool and
+    /// streams each result as it is done (not in request order; each carries its index).
+    /// At most `score_in_flight` grasps of one request run at once, and no more are started
+    /// while the client has not read the finished ones; dropping the stream stops it.
+    pub async fn score(
+        &self,
+        req: ScoreRequest,
+    ) -> Result<BoxStream<'static, ScoreItem>, ServiceError> {
+        req.settings.validate()?;
+        let max = self.inner.config.max_grasps_per_request;
+        if req.grasps.is_empty() {
+            return Err(ServiceError::invalid("grasps", "give at least one grasp"));
+        }
+        if req.grasps.len() > max {
+            return Err(ServiceError::TooLarge {
+                limit: "max_grasps_per_request".into(),
+                value: req.grasps.len() as u64,
+                max: max as u64,
+            });
+        }
+        let mesh = self.mesh(&req.mesh_id).await?;
+        let settings = Arc::new(req.settings);
+        let pool = self.inner.pool.clone();
+        let in_flight = self.inner.config.score_in_flight.max(1);
+        let (tx, rx) = tokio::sync::mpsc::channel::<ScoreItem>(in_flight);
+        tokio::spawn(async move {
+            let mut grasps = req.grasps.into_iter().enumerate();
+            let mut running = FuturesUnordered::new();
+            loop {
+                while running.len() < in_flight && !tx.is_closed() {
+                    let Some((i, spec)) = grasps.next() else {
+                        break;
+                    };
+                    let (mesh, settings) = (mesh.clone(), settings.clone());
+                    let job =
+                        pool.run(move || crate::score::score_spec(&mesh, &spec, i, &settings));
+                    running.push(async move { (i, job.await) });
+                }
+                let Some((index, out)) = running.next().await else {
+                    break;
+                };
+                let item = match out {
+                    Ok(Ok(score)) => ScoreItem {
+                        index,
+                        score: Some(score),
+                        error: None,
+                    },
+                    Ok(Err(e)) => ScoreItem {
+                        index,
+                        score: None,
+                        error: Some(ItemError {
+                            kind: "invalid_argument".into(),
+                            field: format!("grasps[{index}]"),
+                            message: e.to_string(),
+                        }),
+                    },
+                    Err(e) => ScoreItem {
+                        index,
+                        score: None,
+                        error: Some(ItemError {
+                            kind: e.kind().into(),
+                            field: format!("grasps[{index}]"),
+                            message: e.to_string(),
+                        }),
+                    },
+                };
+                if tx.send(item).await.is_err() {
+                    break;
+                }
+            }
+        });
+        Ok(tokio_stream::wrappers::ReceiverStream::new(rx).boxed())
+    }
+
+    /// `PlanGrasps`: validates the request, runs the planner on the compute pool and streams
+    /// its events: progress (coalesced), each grasp as soon as it is final, then a summary.
+    /// Dropping the stream sets the planner's cancel flag.
+    pub async fn plan(
+        &self,
+        call: PlanCall,
+    ) -> Result<BoxStream<'static, PlanStreamEvent>, ServiceError> {
+        call.request.validate()?;
+        let mesh = self.mesh(&call.mesh_id).await?;
+        let queue = Arc::new(EventQueue::default());
+        let cancel = Arc::new(AtomicBool::new(false));
+        let (q, c) = (queue.clone(), cancel.clone());
+        let req = call.request;
+        let pool = self.inner.pool.clone();
+        let job = async move {
+            pool.run(move || {
+                let on_event = |e: &crate::planner::PlanEvent| {
+                    q.push(match e {
+                        crate::planner::PlanEvent::Progress { phase, done, total } => {
+                            PlanStreamEvent::Progress {
+                                phase: *phase,
+                                done: *done,
+                                total: *total,
+                            }
+                        }
+                        crate::planner::PlanEvent::Grasp(g) => PlanStreamEvent::Grasp(g.clone()),
+                    })
+                };
+                match crate::planner::plan(&mesh, &req, &on_event, &c) {
+                    Ok(r) => q.close_with(PlanStreamEvent::Summary(Box::new(PlanSummary {
+                        grasps: r.grasps.len(),
+                        message: r.reason.map(|x| x.message().to_string()),
+                        reason: r.reason,
+                        stats: r.stats,
+                        gripper: r.gripper,
+                        cancelled: r.cancelled,
+                    }))),
+                    Err(e) => {
+                        tracing::error!(error = %e, "plan failed after validation");
+                        q.close();
+                    }
+                }
+            })
+            .await
+        };
+        tokio::spawn(job);
+        let guard = CancelOnDrop(cancel);
+        let stream = futures::stream::unfold((queue, guard), |(queue, guard)| async move {
+            let e = queue.next().await?;
+            Some((e, (queue, guard)))
+        });
+        Ok(stream.boxed())
+    }
+}

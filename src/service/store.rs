@@ -1,0 +1,260 @@
+//! Where uploaded meshes live: a small async trait with a durable local-directory backend.
+//!
+//! An upload is first spooled to a staging file (hashed while it is written); `put` then makes
+//! it durable and visible under its content address. A mesh is visible only once its metadata
+//! record is committed, so a crash at any moment leaves either the old state or the new one.
+
+use super::error::ServiceError;
+use super::types::{MeshId, MeshInfo};
+use async_trait::async_trait;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::RwLock;
+
+/// A failure of the backend itself (disk, network): reported as UNAVAILABLE.
+#[derive(Debug, thiserror::Error)]
+#[error("mesh store {backend}: {message}")]
+pub struct StoreError {
+    /// Which backend.
+    pub backend: String,
+    /// What failed.
+    pub message: String,
+}
+
+impl From<StoreError> for ServiceError {
+    fn from(e: StoreError) -> Self {
+        ServiceError::Unavailable {
+            message: e.to_string(),
+        }
+    }
+}
+
+/// Persistent storage of mesh bytes and their [`MeshInfo`], keyed by content address.
+#[async_trait]
+pub trait MeshStore: Send + Sync + 'static {
+    /// A one-line description for logs (`local directory ./data`).
+    fn describe(&self) -> String;
+    /// A directory for staging files of uploads in progress (on the same file system as the
+    /// store when it is local, so that `put` can rename).
+    fn staging_dir(&self) -> &Path;
+    /// Makes the staged file durable under `info.id` with its metadata. Idempotent.
+    async fn put(&self, staged: &Path, info: &MeshInfo) -> Result<(), StoreError>;
+    /// The metadata of a mesh, if stored.
+    async fn info(&self, id: &str) -> Result<Option<MeshInfo>, StoreError>;
+    /// Up to `limit` meshes with ids after `after`, in id order.
+    async fn list(&self, after: Option<&str>, limit: usize) -> Result<Vec<MeshInfo>, StoreError>;
+    /// The stored bytes of a mesh, if stored.
+    async fn read(&self, id: &str) -> Result<Option<Vec<u8>>, StoreError>;
+    /// Deletes a mesh; whether it existed.
+    async fn delete(&self, id: &str) -> Result<bool, StoreError>;
+    /// Number of meshes and their total bytes.
+    async fn usage(&self) -> Result<(u64, u64), StoreError>;
+}
+
+/// Whether `id` is a well-formed content address (32 lowercase hex digits).
+pub fn valid_id(id: &str) -> bool {
+    id.len() == 32
+        && id
+            .bytes()
+            .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+}
+
+/// The local-directory backend: `DIR/meshes/<id>.mesh` holds the bytes and
+/// `DIR/meshes/<id>.json` the metadata (the commit record); `DIR/staging/` holds uploads in
+/// progress and is emptied at start-up. Every write goes to a temporary file, is fsynced,
+/// renamed into place, and the directory is fsynced.
+pub struct LocalStore {
+    root: PathBuf,
+    meshes: PathBuf,
+    staging: PathBuf,
+    index: RwLock<std::collections::BTreeMap<MeshId, MeshInfo>>,
+}
+
+impl LocalStore {
+    /// Opens (creating if needed) a store under `root` and scans it: metadata records are
+    /// read, meshes are not parsed. Orphan byte files (an upload killed before its commit)
+    /// and stale staging files are removed.
+    pub fn open(root: impl AsRef<Path>) -> Result<Self, StoreError> {
+        let root = root.as_ref().to_path_buf();
+        let err = |m: String| StoreError {
+            backend: format!("local directory {}", root.display()),
+            message: m,
+        };
+        let meshes = root.join("meshes");
+        let staging = root.join("staging");
+        for d in [&meshes, &staging] {
+            std::fs::create_dir_all(d)
+                .map_err(|e| err(format!("cannot create {}: {e}", d.display())))?;
+        }
+        for entry in std::fs::read_dir(&staging).map_err(|e| err(e.to_string()))? {
+            let _ = std::fs::remove_file(entry.map_err(|e| err(e.to_string()))?.path());
+        }
+        let mut index = std::collections::BTreeMap::new();
+        let mut bins = Vec::new();
+        for entry in std::fs::read_dir(&meshes).map_err(|e| err(e.to_string()))? {
+            let path = entry.map_err(|e| err(e.to_string()))?.path();
+            let (Some(stem), Some(ext)) = (
+                path.file_stem().and_then(|s| s.to_str()),
+                path.extension().and_then(|s| s.to_str()),
+            ) else {
+                continue;
+            };
+            match ext {
+                "json" if valid_id(stem) => {
+                    let text = std::fs::read(&path)
+                        .map_err(|e| err(format!("{}: {e}", path.display())))?;
+                    match serde_json::from_slice::<MeshInfo>(&text) {
+                        Ok(info)
+                            if info.id == stem && meshes.join(format!("{stem}.mesh")).exists() =>
+                        {
+                            index.insert(info.id.clone(), info);
+                        }
+                        Ok(_) | Err(_) => {
+                            tracing::warn!(path = %path.display(), "ignoring an unreadable or mismatched mesh record");
+                        }
+                    }
+                }
+                "mesh" => bins.push((stem.to_string(), path.clone())),
+                "tmp" => {
+                    let _ = std::fs::remove_file(&path);
+                }
+                _ => {}
+            }
+        }
+        for (stem, path) in bins {
+            if !index.contains_key(&stem) {
+                tracing::warn!(path = %path.display(), "removing mesh bytes without a committed record");
+                let _ = std::fs::remove_file(path);
+            }
+        }
+        Ok(Self {
+            root,
+            meshes,
+            staging,
+            index: RwLock::new(index),
+        })
+    }
+
+    fn error(&self, message: impl Into<String>) -> StoreError {
+        StoreError {
+            backend: self.describe(),
+            message: message.into(),
+        }
+    }
+}
+
+/// Writes `bytes` to `dest` durably: temporary file, fsync, rename, fsync of the directory.
+fn write_durable(dest: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = dest.with_extension("json.tmp");
+    let mut f = std::fs::File::create(&tmp)?;
+    f.write_all(bytes)?;
+    f.sync_all()?;
+    drop(f);
+    std::fs::rename(&tmp, dest)?;
+    sync_dir(dest)
+}
+
+fn sync_dir(path: &Path) -> std::io::Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::File::open(dir)?.sync_all()?;
+    }
+    Ok(())
+}
+
+#[async_trait]
+impl MeshStore for LocalStore {
+    fn describe(&self) -> String {
+        format!("local directory {}", self.root.display())
+    }
+
+    fn staging_dir(&self) -> &Path {
+        &self.staging
+    }
+
+    async fn put(&self, staged: &Path, info: &MeshInfo) -> Result<(), StoreError> {
+        if self
+            .index
+            .read()
+            .expect("index lock")
+            .contains_key(&info.id)
+        {
+            return Ok(());
+        }
+        let bin = self.meshes.join(format!("{}.mesh", info.id));
+        let rec = self.meshes.join(format!("{}.json", info.id));
+        let staged = staged.to_path_buf();
+        let record = serde_json::to_vec_pretty(info).map_err(|e| self.error(e.to_string()))?;
+        tokio::task::spawn_blocking(move || -> std::io::Result<()> {
+            std::fs::File::open(&staged)?.sync_all()?;
+            std::fs::rename(&staged, &bin)?;
+            sync_dir(&bin)?;
+            write_durable(&rec, &record)
+        })
+        .await
+        .map_err(|e| self.error(e.to_string()))?
+        .map_err(|e| self.error(format!("cannot store mesh {}: {e}", info.id)))?;
+        self.index
+            .write()
+            .expect("index lock")
+            .insert(info.id.clone(), info.clone());
+        Ok(())
+    }
+
+    async fn info(&self, id: &str) -> Result<Option<MeshInfo>, StoreError> {
+        Ok(self.index.read().expect("index lock").get(id).cloned())
+    }
+
+    async fn list(&self, after: Option<&str>, limit: usize) -> Result<Vec<MeshInfo>, StoreError> {
+        use std::ops::Bound;
+        let index = self.index.read().expect("index lock");
+        let lower = match after {
+            Some(a) => Bound::Excluded(a.to_string()),
+            None => Bound::Unbounded,
+        };
+        Ok(index
+            .range((lower, Bound::Unbounded))
+            .take(limit)
+            .map(|(_, v)| v.clone())
+            .collect())
+    }
+
+    async fn read(&self, id: &str) -> Result<Option<Vec<u8>>, StoreError> {
+        if !self.index.read().expect("index lock").contains_key(id) {
+            return Ok(None);
+        }
+        let path = self.meshes.join(format!("{id}.mesh"));
+        match tokio::fs::read(&path).await {
+            Ok(b) => Ok(Some(b)),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+            Err(e) => Err(self.error(format!("cannot read {}: {e}", path.display()))),
+        }
+    }
+
+    async fn delete(&self, id: &str) -> Result<bool, StoreError> {
+        if self.index.write().expect("index lock").remove(id).is_none() {
+            return Ok(false);
+        }
+        let rec = self.meshes.join(format!("{id}.json"));
+        let bin = self.meshes.join(format!("{id}.mesh"));
+        tokio::task::spawn_blocking(move || -> std::io::Result<()> {
+            std::fs::remove_file(&rec)?;
+            sync_dir(&rec)?;
+            match std::fs::remove_file(&bin) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e),
+                _ => sync_dir(&bin),
+            }
+        })
+        .await
+        .map_err(|e| self.error(e.to_string()))?
+        .map_err(|e| self.error(format!("cannot delete mesh {id}: {e}")))?;
+        Ok(true)
+    }
+
+    async fn usage(&self) -> Result<(u64, u64), StoreError> {
+        let index = self.index.read().expect("index lock");
+        Ok((
+            index.len() as u64,
+            index.values().map(|i| i.size_bytes).sum(),
+        ))
+    }
+}

@@ -1,0 +1,178 @@
+//! Uploads: stream the bytes to a staging file while hashing them (the size cap is enforced
+//! chunk by chunk, before anything is buffered whole), derive the content address from the
+//! load options and the hash, parse once on the compute pool to validate the mesh and compute
+//! its report, then commit to the store and warm the cache.
+
+use super::types::{parse_format, MeshInfo, UploadMeta};
+use super::{Service, ServiceError};
+use crate::mesh::{LoadOptions, Mesh, MeshFormat, Units};
+use bytes::Bytes;
+use futures::{Stream, StreamExt};
+use std::sync::Arc;
+use tokio::io::AsyncWriteExt;
+
+/// The content address of bytes read with `format` and `units`: the first 128 bits of
+/// BLAKE3 over a versioned header of the options and the BLAKE3 hash of the bytes.
+pub fn mesh_id(content_hash: &blake3::Hash, format: MeshFormat, units: Units) -> String {
+    let mut h = blake3::Hasher::new();
+    h.update(b"graspd.mesh.v1\n");
+    h.update(format.extension().as_bytes());
+    h.update(b"\n");
+    h.update(units.name().as_bytes());
+    h.update(b"\n");
+    h.update(content_hash.as_bytes());
+    h.finalize().to_hex()[..32].to_string()
+}
+
+/// Removes a staging file when dropped unless it was committed.
+struct Staged(Option<std::path::PathBuf>);
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if let Some(p) = self.0.take() {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
+fn now_ms() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_millis() as u64)
+        .unwrap_or(0)
+}
+
+impl Service {
+    /// `UploadMesh`: stores the mesh in `body` and returns its metadata. Idempotent: the same
+    /// bytes with the same options return the existing mesh. Nothing is stored unless the
+    /// mesh parses; the store is never left with a partial mesh.
+    pub async fn upload_mesh<S>(&self, meta: UploadMeta, body: S) -> Result<MeshInfo, ServiceError>
+    where
+        S: Stream<Item = Result<Bytes, ServiceError>> + Send,
+    {
+        let explicit = match meta.format.as_deref() {
+            Some(f) => parse_format(f).map_err(|m| ServiceError::invalid("format", m))?,
+            None => None,
+        };
+        let units: Units = match meta.units.as_deref() {
+            Some(u) if !u.trim().is_empty() => u.parse().map_err(|_| {
+                ServiceError::invalid(
+                    "units",
+                    format!("unknown unit {u:?}: expected m, mm, cm or in"),
+                )
+            })?,
+            _ => Units::M,
+        };
+        if let Some(n) = &meta.name {
+            if n.len() > 255 || n.chars().any(char::is_control) {
+                return Err(ServiceError::invalid(
+                    "name",
+                    "must be at most 255 characters, without control characters",
+                ));
+            }
+        }
+        let limits = self.config().mesh_limits;
+        let max = limits.max_bytes as u64;
+        let path = self
+            .store()
+            .staging_dir()
+            .join(format!("upload-{}.tmp", uuid_like()));
+        let mut staged = Staged(Some(path.clone()));
+        let mut file =
+            tokio::fs::File::create(&path)
+                .await
+                .map_err(|e| ServiceError::Unavailable {
+                    message: format!("cannot create a staging file: {e}"),
+                })?;
+        let mut hasher = blake3::Hasher::new();
+        let mut bytes = Vec::new();
+        let mut body = std::pin::pin!(body);
+        while let Some(chunk) = body.next().await {
+            let chunk = chunk?;
+            if bytes.len() as u64 + chunk.len() as u64 > max {
+                return Err(ServiceError::TooLarge {
+                    limit: "max_mesh_bytes".into(),
+                    value: bytes.len() as u64 + chunk.len() as u64,
+                    max,
+                });
+            }
+            hasher.update(&chunk);
+            file.write_all(&chunk)
+                .await
+                .map_err(|e| ServiceError::Unavailable {
+                    message: format!("cannot write the staging file: {e}"),
+                })?;
+            bytes.extend_from_slice(&chunk);
+        }
+        file.flush().await.map_err(|e| ServiceError::Unavailable {
+            message: format!("cannot write the staging file: {e}"),
+        })?;
+        drop(file);
+        if bytes.is_empty() {
+            return Err(ServiceError::InvalidMesh {
+                message: "the upload is empty: send the mesh file's bytes".into(),
+            });
+        }
+        let hint = meta
+            .name
+            .as_deref()
+            .and_then(|n| std::path::Path::new(n).extension())
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        let format = match explicit {
+            Some(f) => f,
+            None => MeshFormat::detect(&bytes, hint.as_deref())?,
+        };
+        let id = mesh_id(&hasher.finalize(), format, units);
+        if let Some(existing) = self.store().info(&id).await? {
+            return Ok(existing);
+        }
+        let opts = LoadOptions {
+            format: Some(format),
+            units,
+            limits,
+            name: meta.name.clone(),
+        };
+        let size_bytes = bytes.len() as u64;
+        let mesh = self
+            .pool()
+            .run(move || Mesh::load_bytes(&bytes, &opts))
+            .await??;
+        let info = MeshInfo {
+            id: id.clone(),
+            name: meta.name.unwrap_or_default(),
+            format: format.extension().to_string(),
+            units: units.name().to_string(),
+            size_bytes,
+            created_unix_ms: now_ms(),
+            report: mesh.report().clone(),
+        };
+        self.store().put(&path, &info).await?;
+        staged.0 = None;
+        self.cache().insert(&id, Arc::new(mesh)).await;
+        tracing::info!(mesh_id = %id, name = %info.name, triangles = info.report.triangles, "mesh stored");
+        Ok(info)
+    }
+
+    /// Uploads a whole in-memory file (preloading, tests).
+    pub async fn upload_bytes(
+        &self,
+        meta: UploadMeta,
+        bytes: Vec<u8>,
+    ) -> Result<MeshInfo, ServiceError> {
+        self.upload_mesh(meta, futures::stream::iter([Ok(Bytes::from(bytes))]))
+            .await
+    }
+}
+
+/// A unique staging-file suffix (time, process and a counter).
+fn uuid_like() -> String {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static N: AtomicU64 = AtomicU64::new(0);
+    format!(
+        "{}-{}-{}",
+        std::process::id(),
+        now_ms(),
+        N.fetch_add(1, Ordering::Relaxed)
+    )
+}
