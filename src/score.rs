@@ -136,6 +136,7 @@ pub struct ScoreSettings {
     pub default_opening: f64,
     /// When given, each grasp's tip pose is checked for collision with this gripper, and
     /// the collision-free run of approach angles around it is measured.
+    #[serde(deserialize_with = "crate::gripper::deserialize_opt_gripper")]
     pub gripper: Option<Gripper>,
     /// Approach path checked behind the pose (m).
     pub standoff: f64,

@@ -14,12 +14,14 @@
 //!
 //! [`Mesh`]: crate::mesh::Mesh
 
+mod choice;
 mod collision;
 mod error;
 mod geometry;
 mod presets;
 mod spec;
 
+pub use choice::{deserialize_gripper, deserialize_opt_gripper, gripper_from_value};
 pub use collision::{Collision, CollisionChecker, Obstacle, SupportPlane, PLANE_TOLERANCE};
 pub use error::GripperError;
 pub use geometry::{GripperBox, Part};

@@ -31,7 +31,8 @@ pub enum SupportPlaneSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlanRequest {
-    /// The gripper.
+    /// The gripper: a preset name, a preset with overrides, or a full custom gripper.
+    #[serde(deserialize_with = "crate::gripper::deserialize_gripper")]
     pub gripper: Gripper,
     /// Candidate sampler.
     pub sampler: SamplerKind,

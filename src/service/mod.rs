@@ -67,7 +67,7 @@ struct Inner {
     store: Arc<dyn MeshStore>,
     cache: MeshCache,
     pool: ComputePool,
-    ready: AtomicBool,
+    ready: tokio::sync::watch::Sender<bool>,
     parses: AtomicU64,
 }
 
@@ -92,7 +92,7 @@ impl Service {
                 store,
                 cache,
                 pool,
-                ready: AtomicBool::new(false),
+                ready: tokio::sync::watch::Sender::new(false),
                 parses: AtomicU64::new(0),
             }),
         })
@@ -125,12 +125,17 @@ impl Service {
 
     /// Whether the service takes traffic (readiness; gRPC health follows it).
     pub fn is_ready(&self) -> bool {
-        self.inner.ready.load(Ordering::Relaxed)
+        *self.inner.ready.borrow()
+    }
+
+    /// Readiness changes, for the gRPC health service.
+    pub fn subscribe_ready(&self) -> tokio::sync::watch::Receiver<bool> {
+        self.inner.ready.subscribe()
     }
 
     /// Sets readiness.
     pub fn set_ready(&self, ready: bool) {
-        self.inner.ready.store(ready, Ordering::Relaxed);
+        self.inner.ready.send_replace(ready);
     }
 
     fn check_id(id: &str) -> Result<(), ServiceError> {
