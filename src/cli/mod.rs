@@ -1,4 +1,4 @@
-//! The command line (clap): `mesh-info`, `score`, `evaluate`, `gen-meshes`. Each command
+//! The command line (clap): `mesh-info`, `score`, `evaluate`, `plan`, `serve`, `gen-meshes`. Each command
 //! parses its arguments, calls the library, and prints JSON (`--json`) or a table.
 
 mod evaluate;
@@ -6,6 +6,7 @@ mod gen_meshes;
 mod mesh_info;
 mod plan;
 mod score;
+mod serve;
 mod table;
 
 use clap::{Parser, Subcommand};
@@ -31,6 +32,8 @@ enum Command {
     Evaluate(evaluate::Args),
     /// Plan grasps: sample, score, search approaches, rank.
     Plan(plan::Args),
+    /// Run the gRPC + REST server (stops on SIGINT / SIGTERM).
+    Serve(serve::Args),
     /// Write the project's sample meshes (box, cylinder, sphere, pawn, nozzle).
     GenMeshes(gen_meshes::Args),
 }
@@ -73,6 +76,7 @@ pub fn main() -> ExitCode {
         Command::Evaluate(a) => evaluate::run(a),
         Command::GenMeshes(a) => gen_meshes::run(a),
         Command::Plan(a) => plan::run(a),
+        Command::Serve(a) => serve::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -108,3 +108,4 @@ pub fn inside_by_parity(mesh: &Mesh, p: &Point3<f64>) -> bool {
     }
     crossings % 2 == 1
 }
+pub mod process;

@@ -1,0 +1,448 @@
+//! The service layer without a transport: store durability and scanning, content addresses,
+//! single-flight parsing, streamed scores and plans, cancellation.
+
+use futures::StreamExt;
+use graspd::grasp::GraspSpec;
+use graspd::mesh::write_obj;
+use graspd::planner::PlanRequest;
+use graspd::score::{Metric, ScoreSettings};
+use graspd::service::{
+    LocalStore, MeshStore, PlanCall, PlanStreamEvent, ScoreRequest, Service, ServiceConfig,
+    ServiceError, UploadMeta,
+};
+use graspd::shapes;
+use nalgebra::Vector3;
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+fn service(dir: &std::path::Path) -> Service {
+    let store = Arc::new(LocalStore::open(dir).unwrap());
+    Service::new(
+        ServiceConfig {
+            compute_threads: 2,
+            ..ServiceConfig::default()
+        },
+        store,
+    )
+    .unwrap()
+}
+
+fn box_obj() -> Vec<u8> {
+    let mut out = Vec::new();
+    write_obj(
+        &shapes::box_mesh_subdivided(Vector3::new(0.05, 0.04, 0.06), 4),
+        &mut out,
+    )
+    .unwrap();
+    out
+}
+
+fn pawn_obj() -> Vec<u8> {
+    let mut out = Vec::new();
+    write_obj(&shapes::pawn(), &mut out).unwrap();
+    out
+}
+
+fn meta(name: &str) -> UploadMeta {
+    UploadMeta {
+        name: Some(name.into()),
+        ..UploadMeta::default()
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn ids_are_content_addresses_of_bytes_and_options() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = service(dir.path());
+    let a = s.upload_bytes(meta("a.obj"), box_obj()).await.unwrap();
+    let b = s
+        .upload_bytes(meta("other-name.obj"), box_obj())
+        .await
+        .unwrap();
+    assert_eq!(a.id, b.id, "same bytes and options, same id");
+    assert_eq!(b.name, "a.obj", "the first upload's record is kept");
+    let explicit = s
+        .upload_bytes(
+            UploadMeta {
+                format: Some("obj".into()),
+                ..meta("a.obj")
+            },
+            box_obj(),
+        )
+        .await
+        .unwrap();
+    assert_eq!(explicit.id, a.id, "auto-detected and explicit format agree");
+    let mm = s
+        .upload_bytes(
+            UploadMeta {
+                units: Some("mm".into()),
+                ..meta("a.obj")
+            },
+            box_obj(),
+        )
+        .await
+        .unwrap();
+    assert_ne!(mm.id, a.id, "units are part of the address");
+    let ext = |i: &graspd::service::MeshInfo| i.report.bounding_box.extents()[0];
+    assert!((ext(&a) / ext(&mm) - 1000.0).abs() < 1e-6);
+    assert_eq!(s.store().usage().await.unwrap().0, 2);
+    // A second service on another directory gives the same id for the same upload.
+    let dir2 = tempfile::tempdir().unwrap();
+    let other = service(dir2.path());
+    assert_eq!(
+        other.upload_bytes(meta("x"), box_obj()).await.unwrap().id,
+        a.id
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_uploads_are_refused_and_store_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = service(dir.path());
+    let good = s.upload_bytes(meta("box.obj"), box_obj()).await.unwrap();
+    for (name, bytes, kind) in [
+        ("empty.obj", Vec::new(), "invalid_mesh"),
+        (
+            "garbage.stl",
+            b"\x00\x01 definitely not a mesh".to_vec(),
+            "invalid_mesh",
+        ),
+        (
+            "bad-index.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n".to_vec(),
+            "invalid_mesh",
+        ),
+    ] {
+        let e = s.upload_bytes(meta(name), bytes).await.unwrap_err();
+        assert_eq!(e.kind(), kind, "{name}: {e}");
+    }
+    let e = s
+        .upload_bytes(
+            UploadMeta {
+                format: Some("step".into()),
+                ..meta("x")
+            },
+            box_obj(),
+        )
+        .await
+        .unwrap_err();
+    assert_eq!(e.field(), Some("format"), "{e}");
+    assert_eq!(s.store().usage().await.unwrap().0, 1);
+    assert_eq!(s.get_mesh(&good.id).await.unwrap(), good);
+    let staging: Vec<_> = std::fs::read_dir(dir.path().join("staging"))
+        .unwrap()
+        .collect();
+    assert!(staging.is_empty(), "failed uploads leave no staging files");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn size_cap_is_enforced_while_streaming() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Arc::new(LocalStore::open(dir.path()).unwrap());
+    let mut config = ServiceConfig::default();
+    config.mesh_limits.max_bytes = 10_000;
+    let s = Service::new(config, store).unwrap();
+    // An endless body: refused after the cap, never read to its end.
+    let chunks = futures::stream::repeat_with(|| Ok(bytes::Bytes::from(vec![b'#'; 1000])));
+    let e = s.upload_mesh(meta("big.obj"), chunks).await.unwrap_err();
+    match e {
+        ServiceError::TooLarge { limit, max, .. } => {
+            assert_eq!(limit, "max_mesh_bytes");
+            assert_eq!(max, 10_000);
+        }
+        other => panic!("expected TooLarge, got {other}"),
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn restart_scans_without_parsing_and_keeps_every_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = {
+        let s = service(dir.path());
+        let a = s.upload_bytes(meta("box.obj"), box_obj()).await.unwrap();
+        let b = s.upload_bytes(meta("pawn.obj"), pawn_obj()).await.unwrap();
+        (a, b)
+    };
+    // Debris of a killed upload: a staging file and mesh bytes without a record.
+    std::fs::write(dir.path().join("staging/upload-1-2-3.tmp"), b"partial").unwrap();
+    std::fs::write(
+        dir.path()
+            .join("meshes/0123456789abcdef0123456789abcdef.mesh"),
+        b"uncommitted",
+    )
+    .unwrap();
+    let s = service(dir.path());
+    assert_eq!(s.parses(), 0);
+    let page = s.list_meshes(&Default::default()).await.unwrap();
+    let mut ids: Vec<_> = page.meshes.iter().map(|m| m.id.clone()).collect();
+    let mut want = vec![a.id.clone(), b.id.clone()];
+    ids.sort();
+    want.sort();
+    assert_eq!(ids, want);
+    assert_eq!(s.parses(), 0, "listing reads records, not meshes");
+    assert!(!dir
+        .path()
+        .join("meshes/0123456789abcdef0123456789abcdef.mesh")
+        .exists());
+    assert_eq!(
+        std::fs::read_dir(dir.path().join("staging"))
+            .unwrap()
+            .count(),
+        0
+    );
+    // Parsed on first use, once, however many requests arrive together.
+    let calls = (0..8).map(|_| {
+        let s = s.clone();
+        let id = b.id.clone();
+        tokio::spawn(async move { s.mesh(&id).await.map(|m| m.triangles().len()) })
+    });
+    let counts: Vec<_> = futures::future::join_all(calls).await;
+    for c in counts {
+        assert_eq!(c.unwrap().unwrap(), b.report.triangles);
+    }
+    assert_eq!(
+        s.parses(),
+        1,
+        "eight concurrent requests parse the mesh once"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn paging_walks_every_mesh_once_in_id_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = service(dir.path());
+    let mut want = Vec::new();
+    for n in 1..=5 {
+        let raw = shapes::box_mesh_subdivided(Vector3::new(0.01 * n as f64, 0.04, 0.06), 1);
+        let mut bytes = Vec::new();
+        write_obj(&raw, &mut bytes).unwrap();
+        want.push(s.upload_bytes(meta("b.obj"), bytes).await.unwrap().id);
+    }
+    want.sort();
+    let mut seen = Vec::new();
+    let mut token = None;
+    loop {
+        let page = s
+            .list_meshes(&graspd::service::ListMeshesRequest {
+                page_size: Some(2),
+                page_token: token.clone(),
+                name: None,
+            })
+            .await
+            .unwrap();
+        seen.extend(page.meshes.into_iter().map(|m| m.id));
+        if page.next_page_token.is_empty() {
+            break;
+        }
+        token = Some(page.next_page_token);
+    }
+    assert_eq!(seen, want);
+    let e = s
+        .list_meshes(&graspd::service::ListMeshesRequest {
+            page_size: Some(0),
+            ..Default::default()
+        })
+        .await
+        .unwrap_err();
+    assert_eq!(e.field(), Some("page_size"));
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn score_stream_yields_each_index_once_with_the_core_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = service(dir.path());
+    let info = s.upload_bytes(meta("box.obj"), box_obj()).await.unwrap();
+    let bb = info.report.bounding_box;
+    let mut grasps = Vec::new();
+    for i in 0..20 {
+        let z = bb.min[2] + (bb.max[2] - bb.min[2]) * (0.2 + 0.03 * i as f64);
+        grasps.push(GraspSpec {
+            contacts: Some(vec![[bb.min[0], 0.0, z], [bb.max[0], 0.0, z]]),
+            ..GraspSpec::default()
+        });
+    }
+    grasps.push(GraspSpec::default()); // neither contacts nor pose: an item error
+    let settings = ScoreSettings {
+        metrics: vec![Metric::ForceClosure, Metric::GravityResistance],
+        ..ScoreSettings::default()
+    };
+    let items: Vec<_> = s
+        .score(ScoreRequest {
+            mesh_id: info.id.clone(),
+            grasps: grasps.clone(),
+            settings: settings.clone(),
+        })
+        .await
+        .unwrap()
+        .collect()
+        .await;
+    assert_eq!(items.len(), 21);
+    let mut seen: Vec<_> = items.iter().map(|i| i.index).collect();
+    seen.sort();
+    assert_eq!(seen, (0..21).collect::<Vec<_>>());
+    let mesh = s.mesh(&info.id).await.unwrap();
+    for it in &items {
+        if it.index == 20 {
+            let e = it.error.as_ref().expect("item error");
+            assert_eq!(e.field, "grasps[20]");
+            continue;
+        }
+        let got = it.score.as_ref().unwrap();
+        let want =
+            graspd::score::score_spec(&mesh, &grasps[it.index], it.index, &settings).unwrap();
+        assert_eq!(got.force_closure, Some(true));
+        assert_eq!(got.gravity_resistance, want.gravity_resistance);
+    }
+    let e = s
+        .score(ScoreRequest {
+            mesh_id: info.id,
+            grasps,
+            settings: ScoreSettings {
+                mu: -1.0,
+                ..settings
+            },
+        })
+        .await
+        .err()
+        .unwrap();
+    assert_eq!(e.kind(), "invalid_argument", "{e}");
+    assert!(e.field().unwrap().starts_with("settings."), "{e}");
+}
+
+fn pawn_plan(candidates: usize) -> PlanRequest {
+    let mut r = PlanRequest {
+        candidates,
+        ..PlanRequest::default()
+    };
+    r.score.samples = 100;
+    r
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn plan_stream_is_progress_then_ranked_grasps_then_one_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = service(dir.path());
+    let info = s.upload_bytes(meta("pawn.obj"), pawn_obj()).await.unwrap();
+    let run = || async {
+        s.plan(PlanCall {
+            mesh_id: info.id.clone(),
+            request: pawn_plan(200),
+        })
+        .await
+        .unwrap()
+        .collect::<Vec<_>>()
+        .await
+    };
+    let events = run().await;
+    let last = events.last().unwrap();
+    let PlanStreamEvent::Summary(summary) = last else {
+        panic!("last event is not the summary: {last:?}")
+    };
+    let grasps: Vec<_> = events
+        .iter()
+        .filter_map(|e| match e {
+            PlanStreamEvent::Grasp(g) => Some(g.as_ref().clone()),
+            _ => None,
+        })
+        .collect();
+    assert!(!grasps.is_empty());
+    assert_eq!(summary.grasps, grasps.len());
+    assert_eq!(
+        grasps.iter().map(|g| g.rank).collect::<Vec<_>>(),
+        (1..=grasps.len()).collect::<Vec<_>>()
+    );
+    assert!(matches!(events[0], PlanStreamEvent::Progress { .. }));
+    assert_eq!(
+        events
+            .iter()
+            .filter(|e| matches!(e, PlanStreamEvent::Summary(_)))
+            .count(),
+        1
+    );
+    let again = run().await;
+    let grasps2: Vec<_> = again
+        .iter()
+        .filter_map(|e| match e {
+            PlanStreamEvent::Grasp(g) => Some(g.as_ref().clone()),
+            _ => None,
+        })
+        .map(|g| (g.contacts, g.tip_pose, g.score))
+        .collect();
+    assert_eq!(
+        grasps
+            .iter()
+            .map(|g| (g.contacts, g.tip_pose, g.score))
+            .collect::<Vec<_>>(),
+        grasps2,
+        "same seed, same plan"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn dropping_a_plan_stream_frees_the_pool() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = service(dir.path());
+    let info = s.upload_bytes(meta("pawn.obj"), pawn_obj()).await.unwrap();
+    let mut req = pawn_plan(50_000);
+    req.score.samples = 1000;
+    req.adaptive = false;
+    let mut stream = s
+        .plan(PlanCall {
+            mesh_id: info.id,
+            request: req,
+        })
+        .await
+        .unwrap();
+    let first = stream.next().await;
+    assert!(matches!(first, Some(PlanStreamEvent::Progress { .. })));
+    assert_eq!(s.pool().stats().jobs_in_flight.load(Ordering::Relaxed), 1);
+    drop(stream);
+    let t0 = Instant::now();
+    while s.pool().stats().jobs_in_flight.load(Ordering::Relaxed) != 0 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "the cancelled plan still holds the pool"
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn unknown_and_malformed_ids() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = service(dir.path());
+    let e = s
+        .get_mesh("0123456789abcdef0123456789abcdef")
+        .await
+        .unwrap_err();
+    assert_eq!(e.kind(), "not_found");
+    let e = s.get_mesh("../etc/passwd").await.unwrap_err();
+    assert_eq!(e.field(), Some("mesh_id"));
+    let e = s
+        .delete_mesh("0123456789abcdef0123456789abcdef")
+        .await
+        .unwrap_err();
+    assert_eq!(e.kind(), "not_found");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn delete_removes_record_bytes_and_cache_entry() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = service(dir.path());
+    let info = s.upload_bytes(meta("box.obj"), box_obj()).await.unwrap();
+    s.delete_mesh(&info.id).await.unwrap();
+    assert_eq!(s.get_mesh(&info.id).await.unwrap_err().kind(), "not_found");
+    assert_eq!(s.mesh(&info.id).await.unwrap_err().kind(), "not_found");
+    assert_eq!(
+        std::fs::read_dir(dir.path().join("meshes"))
+            .unwrap()
+            .count(),
+        0
+    );
+    // Re-uploading brings it back under the same id.
+    assert_eq!(
+        s.upload_bytes(meta("box.obj"), box_obj()).await.unwrap().id,
+        info.id
+    );
+}
