@@ -231,11 +231,6 @@ async fn mesh_rpcs_and_idempotent_chunked_uploads() {
     fx.stop().await;
 }
 
-// Fails today: LocalStore::put (src/service/store.rs) is not safe for concurrent puts of one
-// id: both pass the index check and share the temporary file `<id>.json.tmp`, so one
-// rename fails with ENOENT (UNAVAILABLE "cannot store mesh ...: No such file or
-// directory"). Un-ignore once put (or upload_mesh) serialises commits of the same id.
-#[ignore = "LocalStore::put races on <id>.json.tmp for concurrent uploads of one id"]
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn concurrent_uploads_store_one_mesh() {
     let fx = Fixture::start().await;

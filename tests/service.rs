@@ -7,8 +7,8 @@ use graspd::mesh::write_obj;
 use graspd::planner::PlanRequest;
 use graspd::score::{Metric, ScoreSettings};
 use graspd::service::{
-    LocalStore, MeshStore, PlanCall, PlanStreamEvent, ScoreRequest, Service, ServiceConfig,
-    ServiceError, UploadMeta,
+    LocalStore, PlanCall, PlanStreamEvent, ScoreRequest, Service, ServiceConfig, ServiceError,
+    UploadMeta,
 };
 use graspd::shapes;
 use nalgebra::Vector3;

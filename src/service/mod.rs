@@ -69,6 +69,9 @@ struct Inner {
     pool: ComputePool,
     ready: tokio::sync::watch::Sender<bool>,
     parses: AtomicU64,
+    /// Striped locks serialising the commits of one content address (concurrent uploads of
+    /// the same mesh parse and store it once).
+    commit_locks: Vec<tokio::sync::Mutex<()>>,
 }
 
 /// Sets a cancel flag when dropped: owned by a response stream, so a client that goes away
@@ -94,6 +97,7 @@ impl Service {
                 pool,
                 ready: tokio::sync::watch::Sender::new(false),
                 parses: AtomicU64::new(0),
+                commit_locks: (0..64).map(|_| tokio::sync::Mutex::new(())).collect(),
             }),
         })
     }
@@ -121,6 +125,12 @@ impl Service {
     /// Meshes parsed from the store so far (cache misses that really parsed).
     pub fn parses(&self) -> u64 {
         self.inner.parses.load(Ordering::Relaxed)
+    }
+
+    /// The commit lock of a content address.
+    pub(crate) fn commit_lock(&self, id: &str) -> &tokio::sync::Mutex<()> {
+        let h = u64::from_str_radix(&id[..16.min(id.len())], 16).unwrap_or(0);
+        &self.inner.commit_locks[(h % self.inner.commit_locks.len() as u64) as usize]
     }
 
     /// Whether the service takes traffic (readiness; gRPC health follows it).

@@ -127,6 +127,12 @@ impl Service {
         if let Some(existing) = self.store().info(&id).await? {
             return Ok(existing);
         }
+        // One commit per address at a time; a concurrent upload of the same mesh waits here
+        // and then finds it stored.
+        let _commit = self.commit_lock(&id).lock().await;
+        if let Some(existing) = self.store().info(&id).await? {
+            return Ok(existing);
+        }
         let opts = LoadOptions {
             format: Some(format),
             units,
