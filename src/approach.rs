@@ -15,7 +15,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// A cone of allowed approach directions: `angle(z, direction) <= max_angle`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ApproachCone {
     /// Cone axis (unit after normalising; object frame).
     pub direction: [f64; 3],
@@ -231,7 +231,7 @@ pub fn search_approach(
 
 /// Whether a given gripper pose collides, and the collision-free run of approach angles
 /// around it (for checking grasps given as tip poses).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct PoseCheck {
     /// The gripper at the pose (pre-grasp opening, with its approach path) hits something.
     pub collides: bool,

@@ -10,7 +10,7 @@ use crate::contact::ContactModel;
 use serde::{Deserialize, Serialize};
 
 /// How the friction cone is represented.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ConeKind {
     /// The report's friction pyramid with `num_facets` edges (inscribed in the exact cone).

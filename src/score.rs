@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
 /// A grasp quality metric.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Metric {
     /// Two-contact line test and the general LP test.
@@ -72,7 +72,7 @@ impl std::str::FromStr for Metric {
 }
 
 /// Where torques are taken about and where gravity acts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Frame {
     /// The mesh's centre of mass (default: metrics are then invariant under rigid motion).
@@ -95,8 +95,9 @@ impl std::str::FromStr for Frame {
 
 /// Settings of a score request (SI units). Defaults are the report's constants, with
 /// g = 9.81 m/s² and the centre-of-mass frame.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(default, deny_unknown_fields)]
+#[schema(default)]
 pub struct ScoreSettings {
     /// Metrics to compute.
     pub metrics: Vec<Metric>,
@@ -136,6 +137,7 @@ pub struct ScoreSettings {
     pub default_opening: f64,
     /// When given, each grasp's tip pose is checked for collision with this gripper, and
     /// the collision-free run of approach angles around it is measured.
+    #[schema(schema_with = crate::rest::openapi::optional_gripper_choice)]
     #[serde(deserialize_with = "crate::gripper::deserialize_opt_gripper")]
     pub gripper: Option<Gripper>,
     /// Approach path checked behind the pose (m).
@@ -295,7 +297,7 @@ impl ScoreSettings {
 }
 
 /// Force closure output.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct ClosureOut {
     /// The two-contact line test (the report's course test).
     pub line_test: bool,
@@ -306,7 +308,7 @@ pub struct ClosureOut {
 }
 
 /// A failure with its message.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct FailureOut {
     /// Structured reason.
     #[serde(flatten)]
@@ -316,7 +318,7 @@ pub struct FailureOut {
 }
 
 /// The scores of one grasp.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct GraspScore {
     /// Index of the grasp in the request.
     pub index: usize,
@@ -341,6 +343,7 @@ pub struct GraspScore {
         skip_serializing_if = "Option::is_none",
         serialize_with = "crate::json::opt_f64_or_inf"
     )]
+    #[schema(schema_with = crate::rest::openapi::optional_number_or_inf)]
     pub gravity_resistance: Option<f64>,
     /// Gravity resistance details.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -350,6 +353,7 @@ pub struct GraspScore {
         skip_serializing_if = "Option::is_none",
         serialize_with = "crate::json::opt_f64_or_inf"
     )]
+    #[schema(schema_with = crate::rest::openapi::optional_number_or_inf)]
     pub ferrari_canny: Option<f64>,
     /// Exact Ferrari-Canny (1/N).
     #[serde(skip_serializing_if = "Option::is_none")]

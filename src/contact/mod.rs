@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 /// The contact model (MLS §5.2, Table 5.2): which components of force and torque a finger
 /// can transmit through the contact, expressed in the contact frame.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ContactModel {
     /// Frictionless point contact: only a normal force `f_z >= 0` (1 component).

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 /// A grasp as a request gives it (JSON; lengths in metres). Unknown fields (the reference
 /// data's `trials`, `report_metrics`, ...) are ignored.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct GraspSpec {
     /// Two contact points (m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -27,7 +27,7 @@ pub struct GraspSpec {
 }
 
 /// Where a resolved grasp's normals came from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum NormalsFrom {
     /// Given in the request.

@@ -76,7 +76,7 @@ impl SupportPlane {
 }
 
 /// What a gripper box ran into.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Obstacle {
     /// The object: its surface or, if the mesh is watertight, its inside.
@@ -86,7 +86,7 @@ pub enum Obstacle {
 }
 
 /// A collision found by [`CollisionChecker::collides`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Collision {
     /// The gripper part that collides.
     pub part: Part,

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::spec::Gripper;
 
 /// A part of the gripper.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Part {
     /// The finger on the -y side (it touches contact 0).

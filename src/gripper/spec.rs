@@ -22,7 +22,7 @@ fn default_pregrasp_clearance() -> f64 {
 ///
 /// Build one with [`Gripper::preset`], [`Gripper::from_json_str`] or [`Gripper::from_path`]
 /// (all validated), or by hand and then call [`Gripper::validate`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Gripper {
     /// Name of the gripper (non-empty).

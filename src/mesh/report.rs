@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 /// Axis-aligned bounding box, metres.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct BoundingBox {
     /// Smallest x, y, z (m).
     pub min: [f64; 3],
@@ -30,7 +30,7 @@ impl BoundingBox {
 
 /// Summary of a processed [`Mesh`](super::Mesh): size, topology, mass properties and what
 /// repair changed. All lengths in metres.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct MeshReport {
     /// Number of triangles after repair.
     pub triangles: usize,

@@ -20,7 +20,7 @@ use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
 
 /// Result of [`ferrari_canny_exact`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct ExactFerrariCanny {
     /// `Q` at the worst direction found (1/N): an upper bound on the true value, within
     /// `rel_tol` of it when `certified`.

@@ -14,7 +14,7 @@ use crate::grasp_map::GraspMap;
 use serde::Serialize;
 
 /// Why a grasp is not in force closure.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum ClosureFailure {
     /// The line between the contacts leaves contact `contact`'s friction cone.

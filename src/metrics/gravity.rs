@@ -9,7 +9,7 @@ use nalgebra::{Point3, Vector3};
 use serde::Serialize;
 
 /// The forces one finger applies in the optimum (N; torsion N·m).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct FingerForce {
     /// Normal (squeezing) force `f_z` (N).
     pub normal: f64,
@@ -22,19 +22,22 @@ pub struct FingerForce {
 }
 
 /// Result of [`gravity_resistance`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct GravityResistance {
     /// The headline value, `Σ_i ||f_i||` (N): the sum of the fingers' force magnitudes of
     /// the least-norm solution, the reading that reproduces the report's table (within
     /// -8..+2 %). Lower is better; infinite if infeasible.
+    #[schema(schema_with = crate::rest::openapi::number_or_inf)]
     #[serde(serialize_with = "crate::json::f64_or_inf")]
     pub value: f64,
     /// `||f||` of the least-norm solution (N), the literal objective's square root.
+    #[schema(schema_with = crate::rest::openapi::number_or_inf)]
     #[serde(serialize_with = "crate::json::f64_or_inf")]
     pub norm: f64,
     /// Per finger.
     pub fingers: Vec<FingerForce>,
     /// Normal force the gripper must apply (the largest finger normal force, N).
+    #[schema(schema_with = crate::rest::openapi::number_or_inf)]
     #[serde(serialize_with = "crate::json::f64_or_inf")]
     pub required_grip_force: f64,
     /// Whether `required_grip_force <= grip force limit`, when a limit is given.

@@ -22,7 +22,7 @@ use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 /// What is perturbed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum RobustMode {
     /// Contact points' world x and y (the report's).
@@ -77,7 +77,7 @@ impl Default for RobustParams {
 }
 
 /// Result of [`robust_force_closure`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct RobustForceClosure {
     /// Estimated probability of force closure.
     pub p: f64,

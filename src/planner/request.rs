@@ -9,7 +9,7 @@ use crate::score::{GraspScore, Metric, ScoreSettings, SettingsError};
 use serde::{Deserialize, Serialize};
 
 /// Where the support plane (table) is.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum SupportPlaneSpec {
     /// The plane under the mesh's lowest point, normal = up (anti-gravity).
@@ -28,10 +28,12 @@ pub enum SupportPlaneSpec {
 
 /// A plan request (SI units). `score` holds the metric parameters (friction, mass, samples,
 /// seed of each metric) and the metrics reported for each planned grasp.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(default, deny_unknown_fields)]
+#[schema(default)]
 pub struct PlanRequest {
     /// The gripper: a preset name, a preset with overrides, or a full custom gripper.
+    #[schema(schema_with = crate::rest::openapi::gripper_choice)]
     #[serde(deserialize_with = "crate::gripper::deserialize_gripper")]
     pub gripper: Gripper,
     /// Candidate sampler.
@@ -207,7 +209,7 @@ impl PlanRequest {
 }
 
 /// Planner phases reported in progress events.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum PlanPhase {
     /// Candidates sampled.
@@ -236,7 +238,7 @@ pub enum PlanEvent {
 }
 
 /// Why a plan came back empty.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum EmptyReason {
     /// No contact pair fits the gripper's opening range.
@@ -262,7 +264,7 @@ impl EmptyReason {
 }
 
 /// Counts and timings of a plan.
-#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, utoipa::ToSchema)]
 pub struct PlanStats {
     /// Sampler counts.
     pub sampled: SampleStats,
@@ -292,7 +294,7 @@ pub struct PlanStats {
 }
 
 /// One planned grasp.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct PlannedGrasp {
     /// Rank (1 = best).
     pub rank: usize,

@@ -23,7 +23,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 pub const CHUNK: usize = 16;
 
 /// The candidate sampler.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum SamplerKind {
     /// Friction-cone rays through the object.
@@ -47,7 +47,7 @@ impl std::str::FromStr for SamplerKind {
 }
 
 /// What the sampler did.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, utoipa::ToSchema)]
 pub struct SampleStats {
     /// Pairs drawn (kept or not).
     pub attempts: usize,

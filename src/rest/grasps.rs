@@ -1,0 +1,198 @@
+//! `POST /v1/meshes/{id}/score` and `POST /v1/meshes/{id}/plan`: one JSON document, or an
+//! NDJSON stream with `Accept: application/x-ndjson`.
+
+use super::extract::{ndjson, ndjson_line, ndjson_lines, wants_ndjson, JsonBody, MeshIdPath};
+use super::openapi::{PlanStreamEventSchema, PlanSummarySchema, ScoreItemSchema};
+use super::problem::Problem;
+use super::AppState;
+use crate::grasp::GraspSpec;
+use crate::planner::{PlanRequest, PlannedGrasp};
+use crate::score::ScoreSettings;
+use crate::service::{
+    PlanCall, PlanStreamEvent, PlanSummary, ScoreItem, ScoreRequest, ServiceError,
+};
+use axum::extract::State;
+use axum::http::HeaderMap;
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use futures::StreamExt;
+use serde::{Deserialize, Serialize};
+
+/// A batch of grasps to score on the mesh of the path: the service's `ScoreRequest`, whose
+/// `mesh_id` comes from the path.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, utoipa::ToSchema)]
+#[serde(default, deny_unknown_fields)]
+#[schema(as = ScoreRequest)]
+pub struct ScoreBody {
+    /// The mesh; optional (the path names it) and, when given, equal to the path's id.
+    pub mesh_id: Option<String>,
+    /// Grasps: two contacts (normals given or read from the mesh), or a tip pose (+ opening).
+    pub grasps: Vec<GraspSpec>,
+    /// Metrics and their parameters (every field optional).
+    pub settings: ScoreSettings,
+}
+
+impl ScoreBody {
+    /// The service request for the mesh `id` of the path.
+    pub fn into_request(self, id: String) -> Result<ScoreRequest, ServiceError> {
+        if let Some(m) = self.mesh_id.filter(|m| !m.is_empty()) {
+            if m != id {
+                return Err(ServiceError::invalid(
+                    "mesh_id",
+                    format!("the body names mesh {m:?} but the path names {id:?}: omit mesh_id or make them equal"),
+                ));
+            }
+        }
+        Ok(ScoreRequest {
+            mesh_id: id,
+            grasps: self.grasps,
+            settings: self.settings,
+        })
+    }
+}
+
+/// The scores of a batch, in request order.
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct ScoreResponse {
+    /// One item per grasp, sorted by `index`: its scores, or why it could not be scored.
+    #[schema(value_type = Vec<ScoreItemSchema>)]
+    pub results: Vec<ScoreItem>,
+}
+
+/// Scores grasps on a stored mesh.
+///
+/// Each grasp is two contact points (normals given or read from the mesh) or a gripper tip
+/// pose with an opening width. A grasp that cannot be resolved gets an `error` item; the
+/// others are still scored. With `Accept: application/x-ndjson` the items are streamed as
+/// they finish (not in request order; each carries its `index`).
+#[utoipa::path(
+    post,
+    path = "/v1/meshes/{id}/score",
+    tag = "grasps",
+    operation_id = "score_grasps",
+    params(("id" = String, Path, description = "Mesh id (32 lowercase hex digits)")),
+    request_body(content = ScoreBody, content_type = "application/json",
+        description = "Grasps and settings; keys may also be lowerCamelCase"),
+    responses(
+        (status = 200, description = "The scores: one JSON document, or with `Accept: application/x-ndjson` one ScoreItem per line as each finishes",
+            content(
+                (ScoreResponse = "application/json"),
+                (ScoreItemSchema = "application/x-ndjson")
+            )),
+        (status = 400, description = "A malformed request: the problem's `field` names the offending value", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such mesh", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "More grasps than `max_grasps_per_request`, or a body over 32 MiB", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "The body is not `application/json`", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The mesh store is unavailable", body = Problem, content_type = "application/problem+json"),
+        (status = 500, description = "A bug", body = Problem, content_type = "application/problem+json"),
+    )
+)]
+pub async fn score_grasps(
+    State(app): State<AppState>,
+    MeshIdPath(id): MeshIdPath,
+    headers: HeaderMap,
+    JsonBody(body): JsonBody<ScoreBody>,
+) -> Result<Response, Problem> {
+    let items = app.service.score(body.into_request(id)?).await?;
+    if wants_ndjson(&headers) {
+        return Ok(ndjson(items));
+    }
+    let mut results: Vec<ScoreItem> = items.collect().await;
+    results.sort_by_key(|r| r.index);
+    Ok(Json(ScoreResponse { results }).into_response())
+}
+
+/// A whole plan as one document.
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct PlanResponse {
+    /// The planned grasps, best first (rank 1, 2, ...).
+    pub grasps: Vec<PlannedGrasp>,
+    /// Counts, timings, the gripper used and, when there are no grasps, why.
+    #[schema(value_type = PlanSummarySchema)]
+    pub summary: PlanSummary,
+}
+
+/// Plans grasps on a stored mesh.
+///
+/// The body is the planner's request: every field is optional (defaults: the Sawyer
+/// gripper, 1000 antipodal candidates ranked by robust force closure, the top 5). With
+/// `Accept: application/x-ndjson` the plan is streamed as it runs, one event per line:
+/// `progress` events, each `grasp` as soon as it is final (rank 1 first), then one
+/// `summary`. Closing the connection cancels the plan.
+#[utoipa::path(
+    post,
+    path = "/v1/meshes/{id}/plan",
+    tag = "grasps",
+    operation_id = "plan_grasps",
+    params(("id" = String, Path, description = "Mesh id (32 lowercase hex digits)")),
+    request_body(content = PlanRequest, content_type = "application/json",
+        description = "Plan parameters (all optional; an empty body plans with the defaults); keys may also be lowerCamelCase"),
+    responses(
+        (status = 200, description = "The plan: one JSON document, or with `Accept: application/x-ndjson` one PlanStreamEvent per line as the planner goes",
+            content(
+                (PlanResponse = "application/json"),
+                (PlanStreamEventSchema = "application/x-ndjson")
+            )),
+        (status = 400, description = "A malformed request: the problem's `field` names the offending value", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such mesh", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "A body over 32 MiB", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "The body is not `application/json`", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The mesh store is unavailable", body = Problem, content_type = "application/problem+json"),
+        (status = 500, description = "A bug (e.g. the plan ended without a summary)", body = Problem, content_type = "application/problem+json"),
+    )
+)]
+pub async fn plan_grasps(
+    State(app): State<AppState>,
+    MeshIdPath(id): MeshIdPath,
+    headers: HeaderMap,
+    JsonBody(request): JsonBody<PlanRequest>,
+) -> Result<Response, Problem> {
+    let events = app
+        .service
+        .plan(PlanCall {
+            mesh_id: id,
+            request,
+        })
+        .await?;
+    if wants_ndjson(&headers) {
+        // A plan stream ends with its summary; one that ends without (the planner failed
+        // after validation) is aborted, so the client sees a truncated response.
+        let mut summarised = false;
+        let lines = events
+            .map(Some)
+            .chain(futures::stream::once(async { None }))
+            .filter_map(move |e| {
+                let line = match e {
+                    Some(e) => {
+                        summarised |= matches!(e, PlanStreamEvent::Summary(_));
+                        Some(ndjson_line(&e))
+                    }
+                    None if summarised => None,
+                    None => {
+                        tracing::error!("a plan stream ended without a summary");
+                        Some(Err(std::io::Error::other(
+                            "the plan ended without a summary",
+                        )))
+                    }
+                };
+                futures::future::ready(line)
+            });
+        return Ok(ndjson_lines(lines));
+    }
+    let mut grasps = Vec::new();
+    let mut summary = None;
+    let mut events = events;
+    while let Some(e) = events.next().await {
+        match e {
+            PlanStreamEvent::Progress { .. } => {}
+            PlanStreamEvent::Grasp(g) => grasps.push(*g),
+            PlanStreamEvent::Summary(s) => summary = Some(*s),
+        }
+    }
+    let summary = summary.ok_or_else(|| {
+        ServiceError::internal(
+            "the plan ended without a summary (the planner failed; see the server log)",
+        )
+    })?;
+    Ok(Json(PlanResponse { grasps, summary }).into_response())
+}

@@ -1,0 +1,249 @@
+//! Request bodies as JSON: proto3 JSON parsers accept both a field's proto name
+//! (`grip_force_limit`) and its lowerCamelCase form (`gripForceLimit`), so object keys are
+//! converted camelCase → snake_case (keys only, never values) before the core types, which
+//! keep `deny_unknown_fields`, deserialise them. Errors name the offending field as a JSON
+//! path and, when the body was read as sent, its line and column.
+
+use crate::service::ServiceError;
+use serde::de::DeserializeOwned;
+use serde_json::{Map, Value};
+
+/// `gripForceLimit` → `grip_force_limit`; `None` when `key` is not lowerCamelCase (already
+/// snake_case, or not starting with a lowercase letter: left alone).
+pub fn snake_case_key(key: &str) -> Option<String> {
+    let first = key.chars().next()?;
+    if !first.is_ascii_lowercase() || !key.bytes().any(|b| b.is_ascii_uppercase()) {
+        return None;
+    }
+    let mut out = String::with_capacity(key.len() + 4);
+    for c in key.chars() {
+        if c.is_ascii_uppercase() {
+            if !out.ends_with('_') {
+                out.push('_');
+            }
+            out.push(c.to_ascii_lowercase());
+        } else {
+            out.push(c);
+        }
+    }
+    Some(out)
+}
+
+/// Two keys of one object that name the same field (`meshId` and `mesh_id`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DuplicateKey {
+    /// JSON path of the object holding them (`` for the root).
+    pub path: String,
+    /// The field they both name.
+    pub field: String,
+}
+
+/// Converts every object key of `value` from lowerCamelCase to snake_case, recursively
+/// (inside arrays too). Values are never changed. Returns the converted value and whether
+/// any key changed.
+///
+/// # Errors
+/// [`DuplicateKey`] when an object gives one field under both spellings.
+pub fn snake_case_keys(value: Value) -> Result<(Value, bool), DuplicateKey> {
+    let mut changed = false;
+    let v = convert(value, &mut String::new(), &mut changed)?;
+    Ok((v, changed))
+}
+
+fn convert(value: Value, path: &mut String, changed: &mut bool) -> Result<Value, DuplicateKey> {
+    match value {
+        Value::Object(fields) => {
+            let mut out = Map::with_capacity(fields.len());
+            for (k, v) in fields {
+                let key = match snake_case_key(&k) {
+                    Some(s) => {
+                        *changed = true;
+                        s
+                    }
+                    None => k,
+                };
+                let len = path.len();
+                if !path.is_empty() {
+                    path.push('.');
+                }
+                path.push_str(&key);
+                let v = convert(v, path, changed)?;
+                path.truncate(len);
+                if out.contains_key(&key) {
+                    return Err(DuplicateKey {
+                        path: path.clone(),
+                        field: key,
+                    });
+                }
+                out.insert(key, v);
+            }
+            Ok(Value::Object(out))
+        }
+        Value::Array(items) => {
+            let mut out = Vec::with_capacity(items.len());
+            for (i, v) in items.into_iter().enumerate() {
+                let len = path.len();
+                path.push_str(&format!("[{i}]"));
+                out.push(convert(v, path, changed)?);
+                path.truncate(len);
+            }
+            Ok(Value::Array(out))
+        }
+        other => Ok(other),
+    }
+}
+
+/// Parses a request body into `T`: an empty body is `{}` (every field at its default);
+/// lowerCamelCase keys are accepted. Errors are [`ServiceError::InvalidArgument`] whose
+/// field is the JSON path of the offending value (`body` for the document itself).
+pub fn from_body<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ServiceError> {
+    let bytes: &[u8] = if bytes.iter().all(u8::is_ascii_whitespace) {
+        b"{}"
+    } else {
+        bytes
+    };
+    let value: Value = serde_json::from_slice(bytes)
+        .map_err(|e| ServiceError::invalid("body", format!("the body is not valid JSON: {e}")))?;
+    let (converted, changed) = snake_case_keys(value).map_err(|d| {
+        let field = if d.path.is_empty() {
+            d.field.clone()
+        } else {
+            format!("{}.{}", d.path, d.field)
+        };
+        ServiceError::invalid(
+            field,
+            format!(
+                "`{}` is given twice (as its snake_case and its lowerCamelCase name); give it once",
+                d.field
+            ),
+        )
+    })?;
+    let result = if changed {
+        // Keys were renamed: read the converted document (positions would not match the
+        // body as sent, so the error names the field path only).
+        serde_path_to_error::deserialize::<_, T>(converted)
+    } else {
+        // Read the body as sent, so errors carry its line and column.
+        let mut de = serde_json::Deserializer::from_slice(bytes);
+        serde_path_to_error::deserialize::<_, T>(&mut de)
+    };
+    result.map_err(|e| {
+        let path = e.path().to_string();
+        let field = if path == "." || path.is_empty() {
+            "body".to_string()
+        } else {
+            path
+        };
+        ServiceError::invalid(field, e.into_inner().to_string())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn keys_to_snake_case() {
+        assert_eq!(
+            snake_case_key("gripForceLimit").as_deref(),
+            Some("grip_force_limit")
+        );
+        assert_eq!(
+            snake_case_key("approachDTheta").as_deref(),
+            Some("approach_d_theta")
+        );
+        assert_eq!(snake_case_key("meshId").as_deref(), Some("mesh_id"));
+        assert_eq!(
+            snake_case_key("grip_forceLimit").as_deref(),
+            Some("grip_force_limit")
+        );
+        assert_eq!(snake_case_key("mesh_id"), None);
+        assert_eq!(snake_case_key("mu"), None);
+        assert_eq!(snake_case_key("ci95"), None);
+        assert_eq!(snake_case_key("Name"), None);
+        assert_eq!(snake_case_key(""), None);
+        assert_eq!(snake_case_key("_private"), None);
+    }
+
+    #[test]
+    fn converts_keys_recursively_never_values() {
+        let v = json!({
+            "meshId": "someValueInCamelCase",
+            "grasps": [{"tipPose": [[1, 0], [0, 1]], "opening": 0.05}],
+            "settings": {"gripForceLimit": 30, "metrics": ["forceClosure"], "gripper": {"maxGripForce": 20}},
+            "already_snake": {"x": null}
+        });
+        let (out, changed) = snake_case_keys(v).unwrap();
+        assert!(changed);
+        assert_eq!(
+            out,
+            json!({
+                "mesh_id": "someValueInCamelCase",
+                "grasps": [{"tip_pose": [[1, 0], [0, 1]], "opening": 0.05}],
+                "settings": {"grip_force_limit": 30, "metrics": ["forceClosure"], "gripper": {"max_grip_force": 20}},
+                "already_snake": {"x": null}
+            })
+        );
+        let (same, changed) = snake_case_keys(json!({"a_b": [{"c": 1}], "d": "eF"})).unwrap();
+        assert!(!changed);
+        assert_eq!(same, json!({"a_b": [{"c": 1}], "d": "eF"}));
+    }
+
+    #[test]
+    fn both_spellings_of_one_field_are_rejected() {
+        let e = snake_case_keys(json!({"settings": {"gripForceLimit": 1, "grip_force_limit": 2}}))
+            .unwrap_err();
+        assert_eq!(e.path, "settings");
+        assert_eq!(e.field, "grip_force_limit");
+        let e = from_body::<crate::planner::PlanRequest>(
+            br#"{"topK": 1, "top": 1, "nmsAngle": 0.1, "nms_angle": 0.2}"#,
+        )
+        .unwrap_err();
+        assert_eq!(e.field(), Some("nms_angle"));
+    }
+
+    #[test]
+    fn errors_name_the_field_and_the_position() {
+        let body = br#"{
+  "grasps": [{"contacts": [[0, 0, 0], [1, 0, 0]]}],
+  "settings": {"mu": 0.5, "muu": 1}
+}"#;
+        let e = from_body::<crate::rest::grasps::ScoreBody>(body).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("unknown field `muu`"), "{msg}");
+        assert!(msg.contains("line 3"), "{msg}");
+        assert_eq!(e.field(), Some("settings.muu"), "{msg}");
+
+        let e = from_body::<crate::rest::grasps::ScoreBody>(br#"{"settings": {"mu": "high"}}"#)
+            .unwrap_err();
+        assert_eq!(e.field(), Some("settings.mu"), "{e}");
+        assert!(e.to_string().contains("column"), "{e}");
+
+        // camelCase keys: the converted document is read, the path still names the field.
+        let e = from_body::<crate::rest::grasps::ScoreBody>(
+            br#"{"settings": {"gripForceLimit": "x"}}"#,
+        )
+        .unwrap_err();
+        assert_eq!(e.field(), Some("settings.grip_force_limit"), "{e}");
+
+        let e = from_body::<crate::planner::PlanRequest>(b"{\"top\": 5,}").unwrap_err();
+        assert_eq!(e.field(), Some("body"));
+        assert!(e.to_string().contains("line 1 column"), "{e}");
+    }
+
+    #[test]
+    fn empty_body_is_all_defaults_and_camel_case_equals_snake_case() {
+        let p: crate::planner::PlanRequest = from_body(b"").unwrap();
+        assert_eq!(p, crate::planner::PlanRequest::default());
+        let a: crate::planner::PlanRequest = from_body(
+            br#"{"nmsDistance": 0.02, "attemptsPerCandidate": 7, "score": {"rfcMode": "pose"}}"#,
+        )
+        .unwrap();
+        let b: crate::planner::PlanRequest =
+            from_body(br#"{"nms_distance": 0.02, "attempts_per_candidate": 7, "score": {"rfc_mode": "pose"}}"#)
+                .unwrap();
+        assert_eq!(a, b);
+        assert_ne!(a, crate::planner::PlanRequest::default());
+    }
+}

@@ -1,0 +1,203 @@
+//! `/v1/meshes`: upload (streamed), list, get, delete.
+
+use super::extract::{body_error, drain, MeshIdPath, Query};
+use super::openapi::{MeshInfoSchema, MeshPageSchema};
+use super::problem::Problem;
+use super::AppState;
+use crate::service::{ListMeshesRequest, UploadMeta};
+use axum::body::Body;
+use axum::extract::State;
+use axum::http::{header, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use futures::StreamExt;
+use serde::Deserialize;
+
+/// Mesh file formats (`auto`: detected from the content; the name's extension breaks ties).
+#[derive(utoipa::ToSchema)]
+#[schema(rename_all = "snake_case")]
+#[allow(dead_code)]
+pub enum FormatName {
+    /// Detect from the content (the default).
+    Auto,
+    /// Wavefront OBJ.
+    Obj,
+    /// STL, binary or ASCII.
+    Stl,
+    /// PLY, binary or ASCII.
+    Ply,
+    /// OFF.
+    Off,
+}
+
+/// Units of a mesh file's coordinates.
+#[derive(utoipa::ToSchema)]
+#[allow(dead_code)]
+pub enum UnitName {
+    /// Metres (the default).
+    #[schema(rename = "m")]
+    M,
+    /// Millimetres.
+    #[schema(rename = "mm")]
+    Mm,
+    /// Centimetres.
+    #[schema(rename = "cm")]
+    Cm,
+    /// Inches.
+    #[schema(rename = "in")]
+    In,
+}
+
+/// The query of `POST /v1/meshes` (the service's `UploadMeta`).
+#[derive(Debug, Default, Deserialize, utoipa::IntoParams)]
+#[serde(default, deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct UploadParams {
+    /// How to read the bytes: `obj`, `stl`, `ply`, `off` or `auto` (default).
+    #[param(value_type = Option<FormatName>)]
+    pub format: Option<String>,
+    /// Unit of the file's coordinates (converted to metres): `m` (default), `mm`, `cm`, `in`.
+    #[param(value_type = Option<UnitName>)]
+    pub units: Option<String>,
+    /// A display name, e.g. the file name (its extension breaks format-detection ties).
+    pub name: Option<String>,
+}
+
+/// Uploads a mesh file.
+///
+/// The body is the file's bytes, streamed to the store (at most `max_mesh_bytes`). The
+/// mesh is parsed once to validate it and compute its report. Content-addressed and
+/// idempotent: the same bytes with the same format and units get the same id, and
+/// uploading them again returns the stored mesh. Both answer 200 with the mesh and its
+/// `Location`.
+#[utoipa::path(
+    post,
+    path = "/v1/meshes",
+    tag = "meshes",
+    operation_id = "upload_mesh",
+    params(UploadParams),
+    request_body(
+        description = "The mesh file's bytes (OBJ, STL, PLY or OFF), streamed; any Content-Type is accepted",
+        content(("application/octet-stream"))
+    ),
+    responses(
+        (status = 200, description = "The mesh is stored (now, or already by an earlier upload of the same bytes and options)",
+            body = MeshInfoSchema,
+            headers(("Location" = String, description = "`/v1/meshes/{id}`"))),
+        (status = 400, description = "A malformed query parameter (`format`, `units`, `name`, or an unknown one)", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "The file exceeds `max_mesh_bytes`, `max_triangles` or `max_vertices`", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "The bytes are not a usable mesh (empty, wrong format, unparsable, degenerate)", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The mesh store is unavailable", body = Problem, content_type = "application/problem+json"),
+        (status = 500, description = "A bug", body = Problem, content_type = "application/problem+json"),
+    )
+)]
+pub async fn upload_mesh(
+    State(app): State<AppState>,
+    Query(q): Query<UploadParams>,
+    body: Body,
+) -> Result<Response, Problem> {
+    let meta = UploadMeta {
+        name: q.name,
+        format: q.format,
+        units: q.units,
+    };
+    let mut chunks = body
+        .into_data_stream()
+        .map(|chunk| chunk.map_err(body_error));
+    let info = match app.service.upload_mesh(meta, &mut chunks).await {
+        Ok(info) => info,
+        Err(e) => {
+            // The service may stop reading early (too large, not a mesh, a bad query):
+            // let the client finish sending so that it reads the problem document.
+            drain(&mut chunks).await;
+            return Err(e.into());
+        }
+    };
+    let location = format!("/v1/meshes/{}", info.id);
+    Ok(([(header::LOCATION, location)], Json(info)).into_response())
+}
+
+/// The query of `GET /v1/meshes` (the service's `ListMeshesRequest`).
+#[derive(Debug, Default, Deserialize, utoipa::IntoParams)]
+#[serde(default, deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct ListParams {
+    /// Meshes per page (default 100, at most 1000).
+    #[param(minimum = 1, maximum = 1000)]
+    pub page_size: Option<u32>,
+    /// `next_page_token` of the previous page (empty or absent: the first page).
+    pub page_token: Option<String>,
+    /// Only meshes with this display name.
+    pub name: Option<String>,
+}
+
+/// Lists stored meshes, in id order, a page at a time.
+#[utoipa::path(
+    get,
+    path = "/v1/meshes",
+    tag = "meshes",
+    operation_id = "list_meshes",
+    params(ListParams),
+    responses(
+        (status = 200, description = "A page of meshes; `next_page_token` is empty on the last page", body = MeshPageSchema),
+        (status = 400, description = "A malformed query parameter", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The mesh store is unavailable", body = Problem, content_type = "application/problem+json"),
+    )
+)]
+pub async fn list_meshes(
+    State(app): State<AppState>,
+    Query(q): Query<ListParams>,
+) -> Result<Response, Problem> {
+    let page = app
+        .service
+        .list_meshes(&ListMeshesRequest {
+            page_size: q.page_size,
+            page_token: q.page_token,
+            name: q.name,
+        })
+        .await?;
+    Ok(Json(page).into_response())
+}
+
+/// A stored mesh's metadata and report.
+#[utoipa::path(
+    get,
+    path = "/v1/meshes/{id}",
+    tag = "meshes",
+    operation_id = "get_mesh",
+    params(("id" = String, Path, description = "Mesh id (32 lowercase hex digits)")),
+    responses(
+        (status = 200, description = "The mesh", body = MeshInfoSchema),
+        (status = 400, description = "Not a mesh id", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such mesh", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The mesh store is unavailable", body = Problem, content_type = "application/problem+json"),
+    )
+)]
+pub async fn get_mesh(
+    State(app): State<AppState>,
+    MeshIdPath(id): MeshIdPath,
+) -> Result<Response, Problem> {
+    Ok(Json(app.service.get_mesh(&id).await?).into_response())
+}
+
+/// Deletes a stored mesh.
+#[utoipa::path(
+    delete,
+    path = "/v1/meshes/{id}",
+    tag = "meshes",
+    operation_id = "delete_mesh",
+    params(("id" = String, Path, description = "Mesh id (32 lowercase hex digits)")),
+    responses(
+        (status = 204, description = "Deleted"),
+        (status = 400, description = "Not a mesh id", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such mesh", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The mesh store is unavailable", body = Problem, content_type = "application/problem+json"),
+    )
+)]
+pub async fn delete_mesh(
+    State(app): State<AppState>,
+    MeshIdPath(id): MeshIdPath,
+) -> Result<StatusCode, Problem> {
+    app.service.delete_mesh(&id).await?;
+    Ok(StatusCode::NO_CONTENT)
+}

@@ -1,0 +1,1084 @@
+//! The REST API of `graspd serve`, end to end: the real server in-process (both listeners,
+//! the sample meshes preloaded), driven over HTTP with reqwest.
+
+use futures::StreamExt;
+use graspd::grasp::GraspSpec;
+use graspd::mesh::{LoadOptions, Mesh, MeshFormat, MeshLimits, Units};
+use graspd::planner::PlanRequest;
+use graspd::score::{score_spec, Metric, ScoreSettings};
+use graspd::server::{Running, ServerConfig};
+use graspd::service::{ScoreRequest, ServiceConfig};
+use reqwest::header::{ACCEPT, CONTENT_TYPE, LOCATION};
+use reqwest::StatusCode;
+use serde_json::{json, Value};
+use std::collections::BTreeSet;
+use std::path::PathBuf;
+use std::time::Duration;
+
+fn meshes_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("meshes")
+}
+
+fn mesh_bytes(name: &str) -> Vec<u8> {
+    std::fs::read(meshes_dir().join(name)).unwrap()
+}
+
+/// Number of sample meshes preloaded.
+fn preloaded() -> usize {
+    std::fs::read_dir(meshes_dir())
+        .unwrap()
+        .filter(|e| {
+            let p = e.as_ref().unwrap().path();
+            matches!(
+                p.extension().and_then(|e| e.to_str()),
+                Some("obj" | "stl" | "ply" | "off")
+            )
+        })
+        .count()
+}
+
+struct Server {
+    running: Running,
+    base: String,
+    http: reqwest::Client,
+    _dir: tempfile::TempDir,
+}
+
+impl Server {
+    async fn start(service: ServiceConfig, preload: bool) -> Server {
+        let dir = tempfile::tempdir().unwrap();
+        let running = graspd::server::start(ServerConfig {
+            grpc_addr: "127.0.0.1:0".parse().unwrap(),
+            http_addr: "127.0.0.1:0".parse().unwrap(),
+            store: dir.path().to_path_buf(),
+            preload: preload.then(meshes_dir),
+            service,
+        })
+        .await
+        .unwrap();
+        let base = format!("http://{}", running.http_addr);
+        Server {
+            running,
+            base,
+            http: reqwest::Client::new(),
+            _dir: dir,
+        }
+    }
+
+    async fn new() -> Server {
+        Self::start(
+            ServiceConfig {
+                compute_threads: 2,
+                ..Default::default()
+            },
+            true,
+        )
+        .await
+    }
+
+    fn url(&self, path: &str) -> String {
+        format!("{}{path}", self.base)
+    }
+
+    async fn get(&self, path: &str) -> reqwest::Response {
+        self.http.get(self.url(path)).send().await.unwrap()
+    }
+
+    async fn upload(&self, query: &str, bytes: Vec<u8>) -> reqwest::Response {
+        self.http
+            .post(self.url(&format!("/v1/meshes{query}")))
+            .body(bytes)
+            .send()
+            .await
+            .unwrap()
+    }
+
+    async fn post_json(&self, path: &str, body: &Value, accept: Option<&str>) -> reqwest::Response {
+        let mut req = self.http.post(self.url(path)).json(body);
+        if let Some(a) = accept {
+            req = req.header(ACCEPT, a);
+        }
+        req.send().await.unwrap()
+    }
+
+    /// All stored meshes, walking the pages.
+    async fn list_all(&self, page_size: usize) -> Vec<Value> {
+        let mut out = Vec::new();
+        let mut token = String::new();
+        for _ in 0..1000 {
+            let r = self
+                .get(&format!(
+                    "/v1/meshes?page_size={page_size}&page_token={token}"
+                ))
+                .await;
+            assert_eq!(r.status(), StatusCode::OK);
+            let page: Value = r.json().await.unwrap();
+            let meshes = page["meshes"].as_array().unwrap();
+            assert!(meshes.len() <= page_size);
+            out.extend(meshes.iter().cloned());
+            token = page["next_page_token"].as_str().unwrap().to_string();
+            if token.is_empty() {
+                return out;
+            }
+        }
+        panic!("paging does not end");
+    }
+
+    /// The id of the preloaded mesh called `name`.
+    async fn id_of(&self, name: &str) -> String {
+        let r = self.get(&format!("/v1/meshes?name={name}")).await;
+        let page: Value = r.json().await.unwrap();
+        let meshes = page["meshes"].as_array().unwrap();
+        assert_eq!(meshes.len(), 1, "{name}: {page}");
+        meshes[0]["id"].as_str().unwrap().to_string()
+    }
+
+    async fn metrics(&self) -> Vec<(String, f64)> {
+        let r = self.get("/metrics").await;
+        assert_eq!(r.status(), StatusCode::OK);
+        assert!(r.headers()[CONTENT_TYPE]
+            .to_str()
+            .unwrap()
+            .starts_with("text/plain; version=0.0.4"));
+        parse_metrics(&r.text().await.unwrap())
+    }
+
+    async fn stop(self) {
+        self.running.shutdown().await.unwrap();
+    }
+}
+
+/// Asserts `r` is a problem document with `status` and returns it.
+async fn problem(r: reqwest::Response, status: u16) -> Value {
+    let path = r.url().path().to_string();
+    assert_eq!(r.status().as_u16(), status, "{path}");
+    assert_eq!(
+        r.headers()[CONTENT_TYPE],
+        "application/problem+json",
+        "{path}"
+    );
+    let p: Value = r.json().await.unwrap();
+    assert_eq!(p["status"], status, "{p}");
+    let t = p["type"].as_str().unwrap();
+    assert!(t.starts_with("https://graspd.dev/problems/"), "{p}");
+    assert!(!p["title"].as_str().unwrap().is_empty(), "{p}");
+    assert!(!p["detail"].as_str().unwrap().is_empty(), "{p}");
+    assert_eq!(p["instance"], path, "{p}");
+    p
+}
+
+/// `name{labels} value` lines (comments skipped); panics on any other line.
+fn parse_metrics(text: &str) -> Vec<(String, f64)> {
+    let mut out = Vec::new();
+    for line in text.lines() {
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let (series, value) = line
+            .rsplit_once(' ')
+            .unwrap_or_else(|| panic!("bad line {line:?}"));
+        let name = series.split('{').next().unwrap();
+        assert!(
+            !name.is_empty()
+                && name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == ':'),
+            "bad metric name in {line:?}"
+        );
+        if let Some(labels) = series.strip_prefix(name) {
+            assert!(
+                labels.is_empty() || (labels.starts_with('{') && labels.ends_with('}')),
+                "bad labels in {line:?}"
+            );
+        }
+        let v: f64 = value
+            .parse()
+            .unwrap_or_else(|_| panic!("bad value in {line:?}"));
+        out.push((series.to_string(), v));
+    }
+    out
+}
+
+fn metric(m: &[(String, f64)], name: &str) -> f64 {
+    m.iter()
+        .find(|(n, _)| n == name)
+        .unwrap_or_else(|| panic!("no {name} in {m:?}"))
+        .1
+}
+
+fn box_grasps() -> Value {
+    json!([
+        {"contacts": [[-0.025, 0.0, 0.03], [0.025, 0.0, 0.03]]},
+        {"contacts": [[0.0, -0.02, 0.03], [0.0, 0.02, 0.03]], "normals": [[0.0, -1.0, 0.0], [0.0, 1.0, 0.0]]},
+        {"contacts": [[-0.025, 0.0, 0.03], [0.0, 0.02, 0.03]]},
+        {"contacts": [[0.0, 0.0, 0.0]]}
+    ])
+}
+
+fn fast_settings() -> Value {
+    json!({
+        "metrics": ["force_closure", "gravity_resistance", "ferrari_canny", "robust_force_closure"],
+        "samples": 200,
+        "seed": 7
+    })
+}
+
+/// The score without its wall-clock timings.
+fn untimed(mut v: Value) -> Value {
+    if let Some(o) = v.as_object_mut() {
+        o.remove("timing_s");
+    }
+    v
+}
+
+fn sorted_keys(v: &Value) -> BTreeSet<String> {
+    v.as_object().unwrap().keys().cloned().collect()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn upload_detects_formats_converts_units_and_is_idempotent() {
+    let s = Server::new().await;
+    let all = s.list_all(100).await;
+    assert_eq!(all.len(), preloaded());
+
+    // Format detection from the content (STL, no name, no format).
+    let r = s.upload("", mesh_bytes("box.stl")).await;
+    assert_eq!(r.status(), StatusCode::OK);
+    let stl: Value = r.json().await.unwrap();
+    assert_eq!(stl["format"], "stl");
+    assert_eq!(stl["units"], "m");
+    let box_stl = s.id_of("box.stl").await;
+    assert_eq!(
+        stl["id"],
+        box_stl.as_str(),
+        "same bytes, same options: same id"
+    );
+
+    // Idempotent re-upload: the same id, still listed once.
+    let box_obj = s.id_of("box.obj").await;
+    let r = s.upload("?name=box.obj", mesh_bytes("box.obj")).await;
+    assert_eq!(r.status(), StatusCode::OK);
+    assert_eq!(
+        r.headers()[LOCATION],
+        format!("/v1/meshes/{box_obj}").as_str()
+    );
+    let again: Value = r.json().await.unwrap();
+    assert_eq!(again["id"], box_obj.as_str());
+    let all = s.list_all(100).await;
+    assert_eq!(all.len(), preloaded());
+    assert_eq!(
+        all.iter().filter(|m| m["id"] == box_obj.as_str()).count(),
+        1
+    );
+
+    // Explicit format and units: a new mesh, 1000x smaller.
+    let r = s
+        .upload(
+            "?format=obj&units=mm&name=box-mm.obj",
+            mesh_bytes("box.obj"),
+        )
+        .await;
+    assert_eq!(r.status(), StatusCode::OK);
+    let location = r.headers()[LOCATION].to_str().unwrap().to_string();
+    let mm: Value = r.json().await.unwrap();
+    let mm_id = mm["id"].as_str().unwrap();
+    assert_ne!(mm_id, box_obj);
+    assert_eq!(location, format!("/v1/meshes/{mm_id}"));
+    assert_eq!(mm["units"], "mm");
+    assert_eq!(mm["name"], "box-mm.obj");
+    let m: Value = s
+        .get(&format!("/v1/meshes/{box_obj}"))
+        .await
+        .json()
+        .await
+        .unwrap();
+    for k in ["min", "max"] {
+        for i in 0..3 {
+            let a = m["report"]["bounding_box"][k][i].as_f64().unwrap();
+            let b = mm["report"]["bounding_box"][k][i].as_f64().unwrap();
+            assert!((a * 1e-3 - b).abs() <= 1e-12, "{k}[{i}]: {a} vs {b}");
+        }
+    }
+    assert_eq!(s.list_all(100).await.len(), preloaded() + 1);
+
+    // GET the new mesh via its Location.
+    let r = s.get(&location).await;
+    assert_eq!(r.status(), StatusCode::OK);
+    let got: Value = r.json().await.unwrap();
+    assert_eq!(got, mm);
+
+    // A streamed (chunked) body works like a whole one.
+    let bytes = mesh_bytes("sphere.off");
+    let chunks: Vec<Result<Vec<u8>, std::io::Error>> =
+        bytes.chunks(4096).map(|c| Ok(c.to_vec())).collect();
+    let r = s
+        .http
+        .post(s.url("/v1/meshes?name=sphere.off"))
+        .body(reqwest::Body::wrap_stream(futures::stream::iter(chunks)))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::OK);
+    let sphere: Value = r.json().await.unwrap();
+    assert_eq!(sphere["id"], s.id_of("sphere.off").await.as_str());
+    s.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn upload_errors_are_problem_documents() {
+    let s = Server::new().await;
+    // OBJ bytes read as STL.
+    let p = problem(s.upload("?format=stl", mesh_bytes("box.obj")).await, 422).await;
+    assert_eq!(p["type"], "https://graspd.dev/problems/invalid_mesh");
+    // Empty body.
+    let p = problem(s.upload("", Vec::new()).await, 422).await;
+    assert!(p["detail"].as_str().unwrap().contains("empty"), "{p}");
+    // Bad query parameters name themselves.
+    let p = problem(s.upload("?format=dxf", mesh_bytes("box.obj")).await, 400).await;
+    assert_eq!(p["field"], "format");
+    let p = problem(s.upload("?units=furlong", mesh_bytes("box.obj")).await, 400).await;
+    assert_eq!(p["field"], "units");
+    let p = problem(s.upload("?colour=red", mesh_bytes("box.obj")).await, 400).await;
+    assert!(p["detail"].as_str().unwrap().contains("colour"), "{p}");
+    // Nothing was stored.
+    assert_eq!(s.list_all(100).await.len(), preloaded());
+    s.stop().await;
+
+    // Larger than max_mesh_bytes: 413, streamed or not.
+    let small = Server::start(
+        ServiceConfig {
+            compute_threads: 2,
+            mesh_limits: MeshLimits {
+                max_bytes: 1000,
+                ..MeshLimits::default()
+            },
+            ..Default::default()
+        },
+        false,
+    )
+    .await;
+    let p = problem(small.upload("", mesh_bytes("box.obj")).await, 413).await;
+    assert_eq!(p["type"], "https://graspd.dev/problems/too_large");
+    assert!(
+        p["detail"].as_str().unwrap().contains("max_mesh_bytes"),
+        "{p}"
+    );
+    let chunks: Vec<Result<Vec<u8>, std::io::Error>> = mesh_bytes("pawn.obj")
+        .chunks(512)
+        .map(|c| Ok(c.to_vec()))
+        .collect();
+    let r = small
+        .http
+        .post(small.url("/v1/meshes"))
+        .body(reqwest::Body::wrap_stream(futures::stream::iter(chunks)))
+        .send()
+        .await
+        .unwrap();
+    let p = problem(r, 413).await;
+    assert!(
+        p["detail"].as_str().unwrap().contains("max_mesh_bytes"),
+        "{p}"
+    );
+    assert_eq!(small.list_all(10).await.len(), 0);
+    small.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn get_list_delete() {
+    let s = Server::new().await;
+    // Unknown and malformed ids.
+    let p = problem(
+        s.get("/v1/meshes/0123456789abcdef0123456789abcdef").await,
+        404,
+    )
+    .await;
+    assert_eq!(p["type"], "https://graspd.dev/problems/not_found");
+    let p = problem(s.get("/v1/meshes/not-an-id").await, 400).await;
+    assert_eq!(p["field"], "mesh_id");
+    let p = problem(
+        s.http
+            .delete(s.url("/v1/meshes/NOTHEX"))
+            .send()
+            .await
+            .unwrap(),
+        400,
+    )
+    .await;
+    assert_eq!(p["field"], "mesh_id");
+
+    // Paging: page_size=2 walks every mesh once, in id order; the last token is empty.
+    let all = s.list_all(100).await;
+    let paged = s.list_all(2).await;
+    assert_eq!(paged, all);
+    let ids: Vec<&str> = paged.iter().map(|m| m["id"].as_str().unwrap()).collect();
+    let mut sorted = ids.clone();
+    sorted.sort();
+    sorted.dedup();
+    assert_eq!(ids, sorted, "in id order, each once");
+    assert_eq!(ids.len(), preloaded());
+    let p = problem(s.get("/v1/meshes?page_size=0").await, 400).await;
+    assert_eq!(p["field"], "page_size");
+    let p = problem(s.get("/v1/meshes?page_size=lots").await, 400).await;
+    assert_eq!(p["field"], "page_size");
+    let p = problem(s.get("/v1/meshes?page_token=bogus").await, 400).await;
+    assert_eq!(p["field"], "page_token");
+
+    // Delete, then it is gone.
+    let id = s.id_of("cylinder.off").await;
+    let r = s
+        .http
+        .delete(s.url(&format!("/v1/meshes/{id}")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::NO_CONTENT);
+    problem(s.get(&format!("/v1/meshes/{id}")).await, 404).await;
+    let r = s
+        .http
+        .delete(s.url(&format!("/v1/meshes/{id}")))
+        .send()
+        .await
+        .unwrap();
+    problem(r, 404).await;
+    assert_eq!(s.list_all(3).await.len(), preloaded() - 1);
+    let p = problem(
+        s.post_json(
+            &format!("/v1/meshes/{id}/score"),
+            &json!({"grasps": box_grasps()}),
+            None,
+        )
+        .await,
+        404,
+    )
+    .await;
+    assert!(p["detail"].as_str().unwrap().contains(&id), "{p}");
+    s.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn score_json_and_ndjson_match_the_library() {
+    let s = Server::new().await;
+    let id = s.id_of("box.obj").await;
+    let path = format!("/v1/meshes/{id}/score");
+    let body = json!({"grasps": box_grasps(), "settings": fast_settings()});
+
+    // One JSON document, sorted by index.
+    let r = s.post_json(&path, &body, None).await;
+    assert_eq!(r.status(), StatusCode::OK);
+    assert!(r.headers()[CONTENT_TYPE]
+        .to_str()
+        .unwrap()
+        .starts_with("application/json"));
+    let doc: Value = r.json().await.unwrap();
+    let results = doc["results"].as_array().unwrap();
+    assert_eq!(results.len(), 4);
+    for (i, item) in results.iter().enumerate() {
+        assert_eq!(item["index"], i);
+    }
+
+    // The library on the same mesh gives the same numbers.
+    let mesh = Mesh::load_bytes(
+        &mesh_bytes("box.obj"),
+        &LoadOptions {
+            format: Some(MeshFormat::Obj),
+            units: Units::M,
+            limits: MeshLimits::default(),
+            name: Some("box.obj".into()),
+        },
+    )
+    .unwrap();
+    let settings: ScoreSettings = serde_json::from_value(fast_settings()).unwrap();
+    let specs: Vec<GraspSpec> = serde_json::from_value(box_grasps()).unwrap();
+    for (i, spec) in specs.iter().enumerate().take(3) {
+        let direct = score_spec(&mesh, spec, i, &settings).unwrap();
+        let expected: Value =
+            serde_json::from_str(&serde_json::to_string(&direct).unwrap()).unwrap();
+        assert_eq!(
+            untimed(results[i]["score"].clone()),
+            untimed(expected),
+            "grasp {i}"
+        );
+        assert!(results[i].get("error").is_none());
+    }
+    // Antipodal contacts on the box are in force closure.
+    for i in [0, 1] {
+        assert_eq!(results[i]["score"]["force_closure"], true, "grasp {i}");
+        assert!(
+            results[i]["score"]["robust_force_closure"]["p"]
+                .as_f64()
+                .unwrap()
+                > 0.5
+        );
+    }
+    assert_eq!(results[1]["score"]["normals_from"], "input");
+    assert_eq!(results[0]["score"]["normals_from"], "mesh");
+    // The one-contact grasp is an error item; the others were still scored.
+    assert!(results[3].get("score").is_none());
+    assert_eq!(results[3]["error"]["kind"], "invalid_argument");
+    assert_eq!(results[3]["error"]["field"], "grasps[3]");
+
+    // NDJSON: one item per line, each index once, the same values.
+    let r = s
+        .post_json(&path, &body, Some("application/x-ndjson"))
+        .await;
+    assert_eq!(r.status(), StatusCode::OK);
+    assert_eq!(r.headers()[CONTENT_TYPE], "application/x-ndjson");
+    let text = r.text().await.unwrap();
+    let mut lines: Vec<Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 4);
+    lines.sort_by_key(|l| l["index"].as_u64().unwrap());
+    for (i, (a, b)) in lines.iter().zip(results).enumerate() {
+        assert_eq!(a["index"], i);
+        assert_eq!(untimed(a["score"].clone()), untimed(b["score"].clone()));
+        assert_eq!(a["error"], b["error"]);
+    }
+
+    // lowerCamelCase keys are accepted and mean the same.
+    let snake = json!({
+        "grasps": [{"tip_pose": [[0.0, 1.0, 0.0, 0.0], [-1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.03], [0.0, 0.0, 0.0, 1.0]], "opening": 0.07}],
+        "settings": {"metrics": ["force_closure", "gravity_resistance"], "grip_force_limit": 30.0, "num_facets": 12, "contact_model": "point_with_friction", "gravity_direction": [0.0, 0.0, -1.0], "mesh_id_unused": null}
+    });
+    let camel = json!({
+        "meshId": id,
+        "grasps": [{"tipPose": [[0.0, 1.0, 0.0, 0.0], [-1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.03], [0.0, 0.0, 0.0, 1.0]], "opening": 0.07}],
+        "settings": {"metrics": ["force_closure", "gravity_resistance"], "gripForceLimit": 30.0, "numFacets": 12, "contactModel": "point_with_friction", "gravityDirection": [0.0, 0.0, -1.0]}
+    });
+    // (an unknown field in settings is rejected, naming it)
+    let p = problem(s.post_json(&path, &snake, None).await, 400).await;
+    assert_eq!(p["field"], "settings.mesh_id_unused");
+    assert!(
+        p["detail"].as_str().unwrap().contains("mesh_id_unused"),
+        "{p}"
+    );
+    let mut snake = snake;
+    snake["settings"]
+        .as_object_mut()
+        .unwrap()
+        .remove("mesh_id_unused");
+    let a: Value = s.post_json(&path, &snake, None).await.json().await.unwrap();
+    let r = s.post_json(&path, &camel, None).await;
+    assert_eq!(r.status(), StatusCode::OK);
+    let b: Value = r.json().await.unwrap();
+    let a = untimed(a["results"][0]["score"].clone());
+    assert_eq!(a, untimed(b["results"][0]["score"].clone()));
+    assert_eq!(a["normals_from"], "closing_fingers");
+    assert!(a["gravity"]["holds"].is_boolean());
+
+    // Malformed bodies.
+    let p = problem(
+        s.post_json(
+            &path,
+            &json!({"grasps": box_grasps(), "settings": {"muu": 0.3}}),
+            None,
+        )
+        .await,
+        400,
+    )
+    .await;
+    assert_eq!(p["field"], "settings.muu");
+    assert!(
+        p["detail"]
+            .as_str()
+            .unwrap()
+            .contains("unknown field `muu`"),
+        "{p}"
+    );
+    let p = problem(
+        s.post_json(
+            &path,
+            &json!({"grasps": box_grasps(), "settings": {"mu": -1}}),
+            None,
+        )
+        .await,
+        400,
+    )
+    .await;
+    assert!(p["field"].as_str().unwrap().starts_with("settings."), "{p}");
+    let p = problem(
+        s.post_json(
+            &path,
+            &json!({"mesh_id": "0123456789abcdef0123456789abcdef", "grasps": box_grasps()}),
+            None,
+        )
+        .await,
+        400,
+    )
+    .await;
+    assert_eq!(p["field"], "mesh_id");
+    let p = problem(s.post_json(&path, &json!({"grasps": []}), None).await, 400).await;
+    assert_eq!(p["field"], "grasps");
+    let r = s
+        .http
+        .post(s.url(&path))
+        .header(CONTENT_TYPE, "application/json")
+        .body("{\"grasps\": [\n  {\"contacts\": [[0, 0, 0], [1, 0, 0]]},\n]}")
+        .send()
+        .await
+        .unwrap();
+    let p = problem(r, 400).await;
+    assert_eq!(p["field"], "body");
+    assert!(p["detail"].as_str().unwrap().contains("line 3"), "{p}");
+    let r = s
+        .http
+        .post(s.url(&path))
+        .header(CONTENT_TYPE, "text/plain")
+        .body(body.to_string())
+        .send()
+        .await
+        .unwrap();
+    let p = problem(r, 415).await;
+    assert_eq!(
+        p["type"],
+        "https://graspd.dev/problems/unsupported_media_type"
+    );
+    s.stop().await;
+}
+
+fn plan_body() -> Value {
+    json!({
+        "gripper": "sawyer",
+        "candidates": 200,
+        "top": 3,
+        "d_theta": 0.005,
+        "score": {"metrics": ["force_closure", "gravity_resistance", "robust_force_closure"], "samples": 200}
+    })
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn plan_json_and_ndjson_on_the_pawn() {
+    let s = Server::new().await;
+    let id = s.id_of("pawn.obj").await;
+    let path = format!("/v1/meshes/{id}/plan");
+
+    let r = s.post_json(&path, &plan_body(), None).await;
+    assert_eq!(r.status(), StatusCode::OK);
+    let doc: Value = r.json().await.unwrap();
+    let grasps = doc["grasps"].as_array().unwrap();
+    assert!(!grasps.is_empty(), "{doc}");
+    for (i, g) in grasps.iter().enumerate() {
+        assert_eq!(g["rank"], i + 1);
+        assert_eq!(g["metrics"]["force_closure"], true);
+    }
+    let summary = &doc["summary"];
+    assert_eq!(summary["grasps"], grasps.len());
+    assert_eq!(summary["cancelled"], false);
+    assert_eq!(summary["gripper"]["name"], "sawyer");
+    assert_eq!(summary["stats"]["scored"], 200);
+
+    // The stream: progress first, the grasps rank 1..n, the summary last.
+    let r = s
+        .post_json(&path, &plan_body(), Some("application/x-ndjson"))
+        .await;
+    assert_eq!(r.status(), StatusCode::OK);
+    assert_eq!(r.headers()[CONTENT_TYPE], "application/x-ndjson");
+    let text = r.text().await.unwrap();
+    let events: Vec<Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(events[0]["event"], "progress", "{}", events[0]);
+    let last = events.last().unwrap();
+    assert_eq!(last["event"], "summary");
+    assert_eq!(events.iter().filter(|e| e["event"] == "summary").count(), 1);
+    let streamed: Vec<&Value> = events.iter().filter(|e| e["event"] == "grasp").collect();
+    assert_eq!(streamed.len(), grasps.len());
+    assert_eq!(last["grasps"], streamed.len());
+    for (i, (e, g)) in streamed.iter().zip(grasps).enumerate() {
+        assert_eq!(e["rank"], i + 1);
+        assert_eq!(
+            e["score"], g["score"],
+            "the same seed plans the same grasps"
+        );
+        assert_eq!(e["contacts"], g["contacts"]);
+    }
+    for e in events.iter().filter(|e| e["event"] == "progress") {
+        assert!(["sampled", "scored", "approach_searched"].contains(&e["phase"].as_str().unwrap()));
+        assert!(e["done"].as_u64().unwrap() <= e["total"].as_u64().unwrap());
+    }
+
+    // An empty body plans with the defaults; camelCase keys are accepted; unknown keys not.
+    let p = problem(
+        s.post_json(&path, &json!({"candidatez": 5}), None).await,
+        400,
+    )
+    .await;
+    assert!(p["detail"].as_str().unwrap().contains("candidatez"), "{p}");
+    let p = problem(
+        s.post_json(&path, &json!({"candidates": 0}), None).await,
+        400,
+    )
+    .await;
+    assert_eq!(p["field"], "candidates");
+    let p = problem(
+        s.post_json(&path, &json!({"gripper": "robotiq-3f"}), None)
+            .await,
+        400,
+    )
+    .await;
+    assert!(p["detail"].as_str().unwrap().contains("robotiq-3f"), "{p}");
+    let r = s
+        .post_json(
+            &path,
+            &json!({"gripper": {"name": "sawyer", "maxGripForce": 30}, "candidates": 50, "top": 1, "dTheta": 0.01,
+                    "score": {"metrics": ["force_closure"], "samples": 100}}),
+            None,
+        )
+        .await;
+    assert_eq!(r.status(), StatusCode::OK);
+    let doc: Value = r.json().await.unwrap();
+    assert_eq!(doc["summary"]["gripper"]["max_grip_force"], 30.0);
+    s.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn closing_a_plan_stream_cancels_the_plan() {
+    let s = Server::new().await;
+    let id = s.id_of("pawn.obj").await;
+    let body = json!({"candidates": 100000, "score": {"samples": 1000}});
+    let r = s
+        .post_json(
+            &format!("/v1/meshes/{id}/plan"),
+            &body,
+            Some("application/x-ndjson"),
+        )
+        .await;
+    assert_eq!(r.status(), StatusCode::OK);
+    let mut stream = r.bytes_stream();
+    let mut first = Vec::new();
+    while !first.contains(&b'\n') {
+        first.extend_from_slice(&stream.next().await.unwrap().unwrap());
+    }
+    let line = first.split(|b| *b == b'\n').next().unwrap();
+    let e: Value = serde_json::from_slice(line).unwrap();
+    assert_eq!(e["event"], "progress");
+    drop(stream);
+    let idle = wait_idle(&s).await;
+    assert!(idle, "the plan kept running after its client went away");
+
+    // The same for a client waiting for the whole document that gives up.
+    let r = s
+        .http
+        .post(s.url(&format!("/v1/meshes/{id}/plan")))
+        .json(&body)
+        .timeout(Duration::from_millis(500))
+        .send()
+        .await;
+    assert!(r.unwrap_err().is_timeout());
+    assert!(
+        wait_idle(&s).await,
+        "the plan kept running after its client went away"
+    );
+    s.stop().await;
+}
+
+/// Whether the compute pool drains (a bounded wait, not a timing assertion).
+async fn wait_idle(s: &Server) -> bool {
+    let pool = s.running.service.pool().clone();
+    for _ in 0..1200 {
+        if pool
+            .stats()
+            .jobs_in_flight
+            .load(std::sync::atomic::Ordering::Relaxed)
+            == 0
+        {
+            return true;
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    false
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn health_readiness_metrics_and_router_problems() {
+    let s = Server::new().await;
+    let r = s.get("/healthz").await;
+    assert_eq!(r.status(), StatusCode::OK);
+    assert_eq!(r.json::<Value>().await.unwrap(), json!({"status": "ok"}));
+    let r = s.get("/readyz").await;
+    assert_eq!(r.status(), StatusCode::OK);
+    s.running.service.set_ready(false);
+    let p = problem(s.get("/readyz").await, 503).await;
+    assert_eq!(p["type"], "https://graspd.dev/problems/unavailable");
+    let m = s.metrics().await;
+    assert_eq!(metric(&m, "graspd_ready"), 0.0);
+    assert_eq!(s.get("/healthz").await.status(), StatusCode::OK);
+    s.running.service.set_ready(true);
+    assert_eq!(s.get("/readyz").await.status(), StatusCode::OK);
+
+    // Metrics: every line parses; the gauges agree with the API; counters move.
+    let before = s.metrics().await;
+    assert_eq!(
+        metric(&before, "graspd_meshes_stored") as usize,
+        s.list_all(100).await.len()
+    );
+    let total: u64 = s
+        .list_all(100)
+        .await
+        .iter()
+        .map(|m| m["size_bytes"].as_u64().unwrap())
+        .sum();
+    assert_eq!(metric(&before, "graspd_mesh_bytes_stored") as u64, total);
+    assert_eq!(metric(&before, "graspd_compute_threads"), 2.0);
+    assert_eq!(metric(&before, "graspd_ready"), 1.0);
+    assert_eq!(metric(&before, "graspd_compute_jobs_in_flight"), 0.0);
+    for name in [
+        "graspd_cache_entries",
+        "graspd_cache_bytes",
+        "graspd_mesh_parses_total",
+        "graspd_compute_busy_seconds_total",
+    ] {
+        metric(&before, name);
+    }
+    let id = s.id_of("sphere.ply").await;
+    let r = s
+        .post_json(
+            &format!("/v1/meshes/{id}/score"),
+            &json!({"grasps": [{"contacts": [[-0.03, 0.0, 0.03], [0.03, 0.0, 0.03]]}], "settings": fast_settings()}),
+            None,
+        )
+        .await;
+    assert_eq!(r.status(), StatusCode::OK);
+    let after = s.metrics().await;
+    assert!(
+        metric(&after, "graspd_compute_jobs_total") > metric(&before, "graspd_compute_jobs_total")
+    );
+    let lookups = |m: &[(String, f64)]| {
+        metric(m, "graspd_cache_hits_total") + metric(m, "graspd_cache_misses_total")
+    };
+    assert!(lookups(&after) > lookups(&before));
+    let r = s
+        .http
+        .get(s.url("/metrics"))
+        .header(ACCEPT, "application/openmetrics-text; version=1.0.0")
+        .send()
+        .await
+        .unwrap();
+    assert!(r.headers()[CONTENT_TYPE]
+        .to_str()
+        .unwrap()
+        .starts_with("application/openmetrics-text"));
+    assert!(r.text().await.unwrap().trim_end().ends_with("# EOF"));
+
+    // Unknown routes and wrong methods are problem documents too.
+    let p = problem(s.get("/v2/nothing").await, 404).await;
+    assert!(
+        p["detail"].as_str().unwrap().contains("/openapi.json"),
+        "{p}"
+    );
+    let r = s.http.put(s.url("/v1/meshes")).send().await.unwrap();
+    let allow = r.headers()["allow"].to_str().unwrap().to_string();
+    assert!(allow.contains("GET") && allow.contains("POST"), "{allow}");
+    let p = problem(r, 405).await;
+    assert_eq!(p["type"], "https://graspd.dev/problems/method_not_allowed");
+    let p = problem(
+        s.http
+            .get(s.url(&format!("/v1/meshes/{id}/score")))
+            .send()
+            .await
+            .unwrap(),
+        405,
+    )
+    .await;
+    assert!(p["detail"].as_str().unwrap().contains("POST"), "{p}");
+    s.stop().await;
+}
+
+/// Every `$ref` under `v`.
+fn refs(v: &Value, out: &mut Vec<String>) {
+    match v {
+        Value::Object(o) => {
+            for (k, x) in o {
+                match (k.as_str(), x) {
+                    ("$ref", Value::String(r)) => out.push(r.clone()),
+                    _ => refs(x, out),
+                }
+            }
+        }
+        Value::Array(a) => a.iter().for_each(|x| refs(x, out)),
+        _ => {}
+    }
+}
+
+/// The names of `schema`'s properties (following a `$ref` into `components`).
+fn properties(doc: &Value, name: &str) -> BTreeSet<String> {
+    let schema = &doc["components"]["schemas"][name];
+    assert!(schema.is_object(), "no schema {name}");
+    sorted_keys(&schema["properties"])
+}
+
+/// Every key of `value` is a property of schema `name`, and every required property is there.
+fn conforms(doc: &Value, name: &str, value: &Value) {
+    let schema = &doc["components"]["schemas"][name];
+    let props = properties(doc, name);
+    let keys = sorted_keys(value);
+    assert!(
+        keys.is_subset(&props),
+        "{name}: {keys:?} not all in {props:?}"
+    );
+    for r in schema["required"].as_array().into_iter().flatten() {
+        assert!(
+            keys.contains(r.as_str().unwrap()),
+            "{name}: required {r} missing in {value}"
+        );
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn openapi_document_describes_the_api() {
+    let s = Server::new().await;
+    let r = s.get("/openapi.json").await;
+    assert_eq!(r.status(), StatusCode::OK);
+    let doc: Value = r.json().await.unwrap();
+    assert!(doc["openapi"].as_str().unwrap().starts_with("3."));
+    let paths = &doc["paths"];
+    for (path, methods) in [
+        ("/v1/meshes", &["post", "get"][..]),
+        ("/v1/meshes/{id}", &["get", "delete"]),
+        ("/v1/meshes/{id}/score", &["post"]),
+        ("/v1/meshes/{id}/plan", &["post"]),
+        ("/healthz", &["get"]),
+        ("/readyz", &["get"]),
+        ("/metrics", &["get"]),
+        ("/openapi.json", &["get"]),
+    ] {
+        for m in methods {
+            assert!(paths[path][m].is_object(), "{m} {path} missing");
+        }
+    }
+    assert_eq!(paths.as_object().unwrap().len(), 8);
+    // Every reference resolves.
+    let mut all = Vec::new();
+    refs(&doc, &mut all);
+    assert!(all.len() > 50);
+    for r in &all {
+        let name = r
+            .strip_prefix("#/components/schemas/")
+            .unwrap_or_else(|| panic!("{r}"));
+        assert!(
+            doc["components"]["schemas"][name].is_object(),
+            "dangling {r}"
+        );
+    }
+    // The upload takes raw bytes and its query parameters are documented.
+    let upload = &paths["/v1/meshes"]["post"];
+    assert!(upload["requestBody"]["content"]["application/octet-stream"].is_object());
+    let params: BTreeSet<&str> = upload["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(params, BTreeSet::from(["format", "units", "name"]));
+    // The streams and the problem documents are documented.
+    for p in ["/v1/meshes/{id}/score", "/v1/meshes/{id}/plan"] {
+        let ok = &paths[p]["post"]["responses"]["200"]["content"];
+        assert!(
+            ok["application/json"].is_object() && ok["application/x-ndjson"].is_object(),
+            "{p}"
+        );
+        assert!(
+            paths[p]["post"]["responses"]["400"]["content"]["application/problem+json"].is_object()
+        );
+    }
+    assert!(paths["/v1/meshes"]["post"]["responses"]["413"].is_object());
+    assert!(paths["/v1/meshes"]["post"]["responses"]["200"]["headers"]["Location"].is_object());
+
+    // The request schemas list exactly the fields the Rust types accept.
+    let keys = |v: Value| sorted_keys(&v);
+    assert_eq!(
+        properties(&doc, "PlanRequest"),
+        keys(serde_json::to_value(PlanRequest::default()).unwrap())
+    );
+    assert_eq!(
+        properties(&doc, "ScoreRequest"),
+        keys(serde_json::to_value(ScoreRequest::default()).unwrap())
+    );
+    assert_eq!(
+        properties(&doc, "ScoreSettings"),
+        keys(serde_json::to_value(ScoreSettings::default()).unwrap())
+    );
+    let spec = GraspSpec {
+        contacts: Some(vec![[0.0; 3]; 2]),
+        normals: Some(vec![[0.0; 3]; 2]),
+        tip_pose: Some([[0.0; 4]; 4]),
+        opening: Some(0.1),
+    };
+    assert_eq!(
+        properties(&doc, "GraspSpec"),
+        keys(serde_json::to_value(spec).unwrap())
+    );
+    // The gripper is a preset name or an object.
+    let g = &doc["components"]["schemas"]["PlanRequest"]["properties"]["gripper"];
+    let alts = g["oneOf"].as_array().unwrap();
+    assert!(alts.iter().any(|a| a["type"] == "string"), "{g}");
+    assert!(
+        alts.iter()
+            .any(|a| a["$ref"] == "#/components/schemas/Gripper"),
+        "{g}"
+    );
+    assert!(properties(&doc, "Gripper").contains("max_opening"));
+    let metrics = &doc["components"]["schemas"]["Metric"];
+    let names: Vec<&str> = metrics["enum"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m.as_str().unwrap())
+        .collect();
+    assert_eq!(names, Metric::ALL.map(|m| m.name()));
+
+    // The response schemas match real responses.
+    let id = s.id_of("box.obj").await;
+    let mesh: Value = s
+        .get(&format!("/v1/meshes/{id}"))
+        .await
+        .json()
+        .await
+        .unwrap();
+    conforms(&doc, "MeshInfo", &mesh);
+    conforms(&doc, "MeshReport", &mesh["report"]);
+    conforms(&doc, "BoundingBox", &mesh["report"]["bounding_box"]);
+    let page: Value = s.get("/v1/meshes?page_size=1").await.json().await.unwrap();
+    conforms(&doc, "MeshPage", &page);
+    let body = json!({"grasps": box_grasps(), "settings": {"samples": 100, "gripper": "sawyer"}});
+    let score: Value = s
+        .post_json(&format!("/v1/meshes/{id}/score"), &body, None)
+        .await
+        .json()
+        .await
+        .unwrap();
+    conforms(&doc, "ScoreResponse", &score);
+    let item = &score["results"][0];
+    conforms(&doc, "ScoreItem", item);
+    conforms(&doc, "GraspScore", &item["score"]);
+    conforms(&doc, "ClosureOut", &item["score"]["force_closure_detail"]);
+    conforms(&doc, "GravityResistance", &item["score"]["gravity"]);
+    conforms(
+        &doc,
+        "ExactFerrariCanny",
+        &item["score"]["ferrari_canny_exact_detail"],
+    );
+    conforms(
+        &doc,
+        "RobustForceClosure",
+        &item["score"]["robust_force_closure"],
+    );
+    conforms(&doc, "PoseCheck", &item["score"]["collision"]);
+    conforms(&doc, "ItemError", &score["results"][3]["error"]);
+    let plan: Value = s
+        .post_json(&format!("/v1/meshes/{id}/plan"), &plan_body(), None)
+        .await
+        .json()
+        .await
+        .unwrap();
+    conforms(&doc, "PlanResponse", &plan);
+    conforms(&doc, "PlanSummary", &plan["summary"]);
+    conforms(&doc, "PlanStats", &plan["summary"]["stats"]);
+    conforms(&doc, "Gripper", &plan["summary"]["gripper"]);
+    conforms(&doc, "PlannedGrasp", &plan["grasps"][0]);
+    let p = problem(s.get("/nowhere").await, 404).await;
+    conforms(&doc, "Problem", &p);
+    s.stop().await;
+}
