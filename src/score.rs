@@ -228,9 +228,14 @@ impl ScoreSettings {
 
     /// Checks every parameter.
     pub fn validate(&self) -> Result<(), SettingsError> {
-        self.friction_cone()
-            .validate()
-            .map_err(|e| invalid("friction cone", e.to_string()))?;
+        self.friction_cone().validate().map_err(|e| {
+            let field = match e {
+                crate::friction_cone::ConeError::Mu(_) => "mu",
+                crate::friction_cone::ConeError::Gamma(_) => "gamma",
+                crate::friction_cone::ConeError::Facets(_) => "num_facets",
+            };
+            invalid(field, e.to_string())
+        })?;
         let pos = |field: &'static str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
