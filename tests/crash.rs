@@ -63,7 +63,7 @@ async fn kill_9_during_uploads_loses_nothing_acknowledged() {
     let mut acknowledged = BTreeSet::new();
     let mut n = 0;
     for round in 0..6u64 {
-        let s = ServerProcess::spawn(store.path(), &["--preload", ""]);
+        let s = ServerProcess::spawn(store.path(), &["--no-preload"]);
         // Every mesh acknowledged before is there and parses.
         let ids = listed(&client, &s).await;
         assert!(
@@ -131,7 +131,7 @@ async fn kill_9_during_uploads_loses_nothing_acknowledged() {
         acknowledged.len() >= 3,
         "too few uploads completed to mean anything"
     );
-    let s = ServerProcess::spawn(store.path(), &["--preload", ""]);
+    let s = ServerProcess::spawn(store.path(), &["--no-preload"]);
     assert_eq!(listed(&client, &s).await, acknowledged);
     let staging = std::fs::read_dir(store.path().join("staging"))
         .unwrap()

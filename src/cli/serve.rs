@@ -18,9 +18,12 @@ pub struct Args {
     /// Mesh store directory (created if missing).
     #[arg(long, env = "GRASPD_STORE", default_value = "data")]
     pub store: PathBuf,
-    /// Upload the mesh files of this directory at start-up (idempotent); empty for none.
+    /// Upload the mesh files of this directory at start-up (idempotent).
     #[arg(long, env = "GRASPD_PRELOAD", default_value = "meshes")]
     pub preload: PathBuf,
+    /// Preload nothing.
+    #[arg(long, env = "GRASPD_NO_PRELOAD")]
+    pub no_preload: bool,
     /// Budget of the parsed-mesh cache, in bytes (suffixes K, M, G: powers of 1024).
     #[arg(long, env = "GRASPD_CACHE_BYTES", default_value = "1G", value_parser = parse_bytes)]
     pub cache_bytes: u64,
@@ -76,11 +79,11 @@ pub fn run(a: Args) -> Result<(), String> {
         )
         .with_writer(std::io::stderr)
         .try_init();
-    let preload = Some(a.preload.clone()).filter(|p| !p.as_os_str().is_empty());
+    let preload = Some(a.preload.clone()).filter(|_| !a.no_preload);
     if let Some(p) = &preload {
         if !p.is_dir() {
             return Err(format!(
-                "--preload {}: not a directory (give an empty value for no preload)",
+                "--preload {}: not a directory (--no-preload for none)",
                 p.display()
             ));
         }
