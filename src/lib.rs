@@ -18,6 +18,7 @@ pub mod mesh;
 pub mod metrics;
 pub mod planner;
 pub mod rest;
+pub mod schema;
 pub mod score;
 pub mod server;
 pub mod service;

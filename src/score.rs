@@ -137,7 +137,7 @@ pub struct ScoreSettings {
     pub default_opening: f64,
     /// When given, each grasp's tip pose is checked for collision with this gripper, and
     /// the collision-free run of approach angles around it is measured.
-    #[schema(schema_with = crate::rest::openapi::optional_gripper_choice)]
+    #[schema(schema_with = crate::schema::optional_gripper_choice)]
     #[serde(deserialize_with = "crate::gripper::deserialize_opt_gripper")]
     pub gripper: Option<Gripper>,
     /// Approach path checked behind the pose (m).
@@ -348,7 +348,7 @@ pub struct GraspScore {
         skip_serializing_if = "Option::is_none",
         serialize_with = "crate::json::opt_f64_or_inf"
     )]
-    #[schema(schema_with = crate::rest::openapi::optional_number_or_inf)]
+    #[schema(schema_with = crate::schema::optional_number_or_inf)]
     pub gravity_resistance: Option<f64>,
     /// Gravity resistance details.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -358,7 +358,7 @@ pub struct GraspScore {
         skip_serializing_if = "Option::is_none",
         serialize_with = "crate::json::opt_f64_or_inf"
     )]
-    #[schema(schema_with = crate::rest::openapi::optional_number_or_inf)]
+    #[schema(schema_with = crate::schema::optional_number_or_inf)]
     pub ferrari_canny: Option<f64>,
     /// Exact Ferrari-Canny (1/N).
     #[serde(skip_serializing_if = "Option::is_none")]

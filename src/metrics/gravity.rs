@@ -27,17 +27,17 @@ pub struct GravityResistance {
     /// The headline value, `Σ_i ||f_i||` (N): the sum of the fingers' force magnitudes of
     /// the least-norm solution, the reading that reproduces the report's table (within
     /// -8..+2 %). Lower is better; infinite if infeasible.
-    #[schema(schema_with = crate::rest::openapi::number_or_inf)]
+    #[schema(schema_with = crate::schema::number_or_inf)]
     #[serde(serialize_with = "crate::json::f64_or_inf")]
     pub value: f64,
     /// `||f||` of the least-norm solution (N), the literal objective's square root.
-    #[schema(schema_with = crate::rest::openapi::number_or_inf)]
+    #[schema(schema_with = crate::schema::number_or_inf)]
     #[serde(serialize_with = "crate::json::f64_or_inf")]
     pub norm: f64,
     /// Per finger.
     pub fingers: Vec<FingerForce>,
     /// Normal force the gripper must apply (the largest finger normal force, N).
-    #[schema(schema_with = crate::rest::openapi::number_or_inf)]
+    #[schema(schema_with = crate::schema::number_or_inf)]
     #[serde(serialize_with = "crate::json::f64_or_inf")]
     pub required_grip_force: f64,
     /// Whether `required_grip_force <= grip force limit`, when a limit is given.

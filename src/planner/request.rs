@@ -33,7 +33,7 @@ pub enum SupportPlaneSpec {
 #[schema(default)]
 pub struct PlanRequest {
     /// The gripper: a preset name, a preset with overrides, or a full custom gripper.
-    #[schema(schema_with = crate::rest::openapi::gripper_choice)]
+    #[schema(schema_with = crate::schema::gripper_choice)]
     #[serde(deserialize_with = "crate::gripper::deserialize_gripper")]
     pub gripper: Gripper,
     /// Candidate sampler.

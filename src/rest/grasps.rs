@@ -2,12 +2,9 @@
 //! NDJSON stream with `Accept: application/x-ndjson`.
 
 use super::extract::{ndjson, ndjson_line, ndjson_lines, wants_ndjson, JsonBody, MeshIdPath};
-use super::openapi::{PlanStreamEventSchema, PlanSummarySchema, ScoreItemSchema};
 use super::problem::Problem;
 use super::AppState;
-use crate::grasp::GraspSpec;
 use crate::planner::{PlanRequest, PlannedGrasp};
-use crate::score::ScoreSettings;
 use crate::service::{
     PlanCall, PlanStreamEvent, PlanSummary, ScoreItem, ScoreRequest, ServiceError,
 };
@@ -16,46 +13,28 @@ use axum::http::HeaderMap;
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use futures::StreamExt;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
-/// A batch of grasps to score on the mesh of the path: the service's `ScoreRequest`, whose
-/// `mesh_id` comes from the path.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, utoipa::ToSchema)]
-#[serde(default, deny_unknown_fields)]
-#[schema(as = ScoreRequest)]
-pub struct ScoreBody {
-    /// The mesh; optional (the path names it) and, when given, equal to the path's id.
-    pub mesh_id: Option<String>,
-    /// Grasps: two contacts (normals given or read from the mesh), or a tip pose (+ opening).
-    pub grasps: Vec<GraspSpec>,
-    /// Metrics and their parameters (every field optional).
-    pub settings: ScoreSettings,
-}
-
-impl ScoreBody {
-    /// The service request for the mesh `id` of the path.
-    pub fn into_request(self, id: String) -> Result<ScoreRequest, ServiceError> {
-        if let Some(m) = self.mesh_id.filter(|m| !m.is_empty()) {
-            if m != id {
-                return Err(ServiceError::invalid(
-                    "mesh_id",
-                    format!("the body names mesh {m:?} but the path names {id:?}: omit mesh_id or make them equal"),
-                ));
-            }
-        }
-        Ok(ScoreRequest {
-            mesh_id: id,
-            grasps: self.grasps,
-            settings: self.settings,
-        })
+/// The body's request for the mesh `id` of the path: a body `mesh_id`, when given (not
+/// empty), must equal it.
+fn for_path(mut request: ScoreRequest, id: String) -> Result<ScoreRequest, ServiceError> {
+    if !request.mesh_id.is_empty() && request.mesh_id != id {
+        return Err(ServiceError::invalid(
+            "mesh_id",
+            format!(
+                "the body names mesh {:?} but the path names {id:?}: omit mesh_id or make them equal",
+                request.mesh_id
+            ),
+        ));
     }
+    request.mesh_id = id;
+    Ok(request)
 }
 
 /// The scores of a batch, in request order.
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct ScoreResponse {
     /// One item per grasp, sorted by `index`: its scores, or why it could not be scored.
-    #[schema(value_type = Vec<ScoreItemSchema>)]
     pub results: Vec<ScoreItem>,
 }
 
@@ -71,13 +50,13 @@ pub struct ScoreResponse {
     tag = "grasps",
     operation_id = "score_grasps",
     params(("id" = String, Path, description = "Mesh id (32 lowercase hex digits)")),
-    request_body(content = ScoreBody, content_type = "application/json",
+    request_body(content = ScoreRequest, content_type = "application/json",
         description = "Grasps and settings; keys may also be lowerCamelCase"),
     responses(
         (status = 200, description = "The scores: one JSON document, or with `Accept: application/x-ndjson` one ScoreItem per line as each finishes",
             content(
                 (ScoreResponse = "application/json"),
-                (ScoreItemSchema = "application/x-ndjson")
+                (ScoreItem = "application/x-ndjson")
             )),
         (status = 400, description = "A malformed request: the problem's `field` names the offending value", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such mesh", body = Problem, content_type = "application/problem+json"),
@@ -91,9 +70,9 @@ pub async fn score_grasps(
     State(app): State<AppState>,
     MeshIdPath(id): MeshIdPath,
     headers: HeaderMap,
-    JsonBody(body): JsonBody<ScoreBody>,
+    JsonBody(request): JsonBody<ScoreRequest>,
 ) -> Result<Response, Problem> {
-    let items = app.service.score(body.into_request(id)?).await?;
+    let items = app.service.score(for_path(request, id)?).await?;
     if wants_ndjson(&headers) {
         return Ok(ndjson(items));
     }
@@ -108,7 +87,6 @@ pub struct PlanResponse {
     /// The planned grasps, best first (rank 1, 2, ...).
     pub grasps: Vec<PlannedGrasp>,
     /// Counts, timings, the gripper used and, when there are no grasps, why.
-    #[schema(value_type = PlanSummarySchema)]
     pub summary: PlanSummary,
 }
 
@@ -131,7 +109,7 @@ pub struct PlanResponse {
         (status = 200, description = "The plan: one JSON document, or with `Accept: application/x-ndjson` one PlanStreamEvent per line as the planner goes",
             content(
                 (PlanResponse = "application/json"),
-                (PlanStreamEventSchema = "application/x-ndjson")
+                (PlanStreamEvent = "application/x-ndjson")
             )),
         (status = 400, description = "A malformed request: the problem's `field` names the offending value", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such mesh", body = Problem, content_type = "application/problem+json"),

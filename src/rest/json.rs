@@ -209,22 +209,21 @@ mod tests {
   "grasps": [{"contacts": [[0, 0, 0], [1, 0, 0]]}],
   "settings": {"mu": 0.5, "muu": 1}
 }"#;
-        let e = from_body::<crate::rest::grasps::ScoreBody>(body).unwrap_err();
+        let e = from_body::<crate::service::ScoreRequest>(body).unwrap_err();
         let msg = e.to_string();
         assert!(msg.contains("unknown field `muu`"), "{msg}");
         assert!(msg.contains("line 3"), "{msg}");
         assert_eq!(e.field(), Some("settings.muu"), "{msg}");
 
-        let e = from_body::<crate::rest::grasps::ScoreBody>(br#"{"settings": {"mu": "high"}}"#)
+        let e = from_body::<crate::service::ScoreRequest>(br#"{"settings": {"mu": "high"}}"#)
             .unwrap_err();
         assert_eq!(e.field(), Some("settings.mu"), "{e}");
         assert!(e.to_string().contains("column"), "{e}");
 
         // camelCase keys: the converted document is read, the path still names the field.
-        let e = from_body::<crate::rest::grasps::ScoreBody>(
-            br#"{"settings": {"gripForceLimit": "x"}}"#,
-        )
-        .unwrap_err();
+        let e =
+            from_body::<crate::service::ScoreRequest>(br#"{"settings": {"gripForceLimit": "x"}}"#)
+                .unwrap_err();
         assert_eq!(e.field(), Some("settings.grip_force_limit"), "{e}");
 
         let e = from_body::<crate::planner::PlanRequest>(b"{\"top\": 5,}").unwrap_err();

@@ -1,10 +1,9 @@
 //! `/v1/meshes`: upload (streamed), list, get, delete.
 
 use super::extract::{body_error, drain, MeshIdPath, Query};
-use super::openapi::{MeshInfoSchema, MeshPageSchema};
 use super::problem::Problem;
 use super::AppState;
-use crate::service::{ListMeshesRequest, UploadMeta};
+use crate::service::{ListMeshesRequest, MeshInfo, MeshPage, UploadMeta};
 use axum::body::Body;
 use axum::extract::State;
 use axum::http::{header, StatusCode};
@@ -82,7 +81,7 @@ pub struct UploadParams {
     ),
     responses(
         (status = 200, description = "The mesh is stored (now, or already by an earlier upload of the same bytes and options)",
-            body = MeshInfoSchema,
+            body = MeshInfo,
             headers(("Location" = String, description = "`/v1/meshes/{id}`"))),
         (status = 400, description = "A malformed query parameter (`format`, `units`, `name`, or an unknown one)", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "The file exceeds `max_mesh_bytes`, `max_triangles` or `max_vertices`", body = Problem, content_type = "application/problem+json"),
@@ -139,7 +138,7 @@ pub struct ListParams {
     operation_id = "list_meshes",
     params(ListParams),
     responses(
-        (status = 200, description = "A page of meshes; `next_page_token` is empty on the last page", body = MeshPageSchema),
+        (status = 200, description = "A page of meshes; `next_page_token` is empty on the last page", body = MeshPage),
         (status = 400, description = "A malformed query parameter", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "The mesh store is unavailable", body = Problem, content_type = "application/problem+json"),
     )
@@ -167,7 +166,7 @@ pub async fn list_meshes(
     operation_id = "get_mesh",
     params(("id" = String, Path, description = "Mesh id (32 lowercase hex digits)")),
     responses(
-        (status = 200, description = "The mesh", body = MeshInfoSchema),
+        (status = 200, description = "The mesh", body = MeshInfo),
         (status = 400, description = "Not a mesh id", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such mesh", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "The mesh store is unavailable", body = Problem, content_type = "application/problem+json"),

@@ -1,6 +1,7 @@
 //! Request and response types of the service layer, defined once: the gRPC adapter converts
 //! protobuf messages into and out of them, the REST adapter (de)serialises them as JSON with
-//! the proto's field names.
+//! the proto's field names. Their `ToSchema` derives are the schemas of the REST adapter's
+//! OpenAPI document (utoipa describes types; it carries no transport).
 
 use crate::grasp::GraspSpec;
 use crate::gripper::Gripper;
@@ -27,22 +28,29 @@ pub struct UploadMeta {
     pub units: Option<String>,
 }
 
-/// A stored mesh: its id, how it was read, and the core's [`MeshReport`] (SI units).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// A stored mesh: its id, how it was read, and its report (SI units).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct MeshInfo {
-    /// Content address.
+    /// Content address: 32 lowercase hex digits.
+    #[schema(
+        value_type = String,
+        example = "3f2a9c0e5b7d41a8b6c2d9e0f1a2b3c4",
+        pattern = "^[0-9a-f]{32}$"
+    )]
     pub id: MeshId,
     /// Display name given at upload ("" when none).
     pub name: String,
-    /// Format the bytes were read as.
+    /// Format the bytes were read as (`obj`, `stl`, `ply`, `off`).
+    #[schema(example = "obj")]
     pub format: String,
-    /// Unit the coordinates were converted from.
+    /// Unit the coordinates were converted from (`m`, `mm`, `cm`, `in`).
+    #[schema(example = "m")]
     pub units: String,
     /// Size of the uploaded bytes.
     pub size_bytes: u64,
     /// Upload time, milliseconds since the Unix epoch.
     pub created_unix_ms: u64,
-    /// The mesh report (triangles, watertight, bounding box, volume, centre of mass, ...).
+    /// Triangles, watertightness, bounding box, volume, centre of mass, ... (m).
     pub report: MeshReport,
 }
 
@@ -72,12 +80,12 @@ pub(crate) fn parse_format(s: &str) -> Result<Option<MeshFormat>, String> {
     }
 }
 
-/// A page of [`MeshInfo`], ordered by id.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// A page of meshes, ordered by id.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct MeshPage {
     /// The meshes of this page.
     pub meshes: Vec<MeshInfo>,
-    /// Token of the next page; empty on the last page.
+    /// Token of the next page (pass it as `page_token`); empty on the last page.
     pub next_page_token: String,
 }
 
@@ -99,19 +107,21 @@ pub const DEFAULT_PAGE_SIZE: u32 = 100;
 pub const MAX_PAGE_SIZE: u32 = 1000;
 
 /// A batch of grasps to score on a stored mesh.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ScoreRequest {
-    /// The mesh (the REST route takes it from the path).
+    /// The mesh: required over gRPC; over REST the path names it, so omit it (or give "") or
+    /// give the path's id.
+    #[schema(value_type = String)]
     pub mesh_id: MeshId,
-    /// Grasps: contacts, contacts + normals, or tip pose + opening.
+    /// Grasps: two contacts (normals given or read from the mesh), or a tip pose (+ opening).
     pub grasps: Vec<GraspSpec>,
-    /// Metrics and their parameters.
+    /// Metrics and their parameters (every field optional).
     pub settings: ScoreSettings,
 }
 
-/// One streamed score result, tagged with the grasp's index in the request.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// One grasp's result, tagged with its index in the request: `score` or `error`.
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct ScoreItem {
     /// Index of the grasp in the request.
     pub index: usize,
@@ -123,12 +133,13 @@ pub struct ScoreItem {
     pub error: Option<ItemError>,
 }
 
-/// A per-item failure inside a stream that otherwise goes on.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// A per-item failure inside a batch that otherwise goes on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ItemError {
-    /// Error kind (see [`ServiceError::kind`](super::ServiceError::kind)).
+    /// Error kind (`invalid_argument`, `internal`, ...).
+    // The kinds are those of `ServiceError::kind`.
     pub kind: String,
-    /// The offending field, as a JSON path.
+    /// The offending field, as a JSON path (`grasps[3]`).
     pub field: String,
     /// What is wrong.
     pub message: String,
@@ -143,11 +154,12 @@ pub struct PlanCall {
     pub request: crate::planner::PlanRequest,
 }
 
-/// What a plan stream carries: progress, each grasp as soon as it is final, then a summary.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// One line of a plan stream, tagged by `event`: `progress` (coalesced: a slow reader sees
+/// the latest counts), `grasp` (each final grasp, best first), then one `summary`.
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 #[serde(tag = "event", rename_all = "snake_case")]
 pub enum PlanStreamEvent {
-    /// Progress of a phase (coalesced: a slow reader sees the latest counts).
+    /// Progress of a phase.
     Progress {
         /// Phase name (`sampled`, `scored`, `approach_searched`).
         phase: crate::planner::PlanPhase,
@@ -163,7 +175,7 @@ pub enum PlanStreamEvent {
 }
 
 /// The closing event of a plan.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct PlanSummary {
     /// Grasps returned (each was streamed before the summary).
     pub grasps: usize,
@@ -177,6 +189,6 @@ pub struct PlanSummary {
     pub stats: PlanStats,
     /// The gripper used.
     pub gripper: Gripper,
-    /// Whether the plan stopped before it finished.
+    /// Whether the plan stopped before it finished (the client went away).
     pub cancelled: bool,
 }
