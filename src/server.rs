@@ -148,7 +148,15 @@ pub async fn start(config: ServerConfig) -> Result<Running, ServerError> {
     };
     let grpc = {
         let routes = crate::grpc::routes(service.clone());
-        let incoming = tokio_stream::wrappers::TcpListenerStream::new(grpc_listener);
+        // Small streamed messages: no Nagle delay (it costs ~40 ms per response otherwise).
+        let incoming = tokio_stream::StreamExt::map(
+            tokio_stream::wrappers::TcpListenerStream::new(grpc_listener),
+            |conn| {
+                conn.inspect(|tcp| {
+                    let _ = tcp.set_nodelay(true);
+                })
+            },
+        );
         let stop = signal(rx.clone());
         tokio::spawn(async move {
             tonic::transport::Server::builder()
@@ -162,7 +170,11 @@ pub async fn start(config: ServerConfig) -> Result<Running, ServerError> {
         let app = crate::rest::router(service.clone());
         let stop = signal(rx.clone());
         tokio::spawn(async move {
-            axum::serve(http_listener, app)
+            use axum::serve::ListenerExt;
+            let listener = http_listener.tap_io(|tcp| {
+                let _ = tcp.set_nodelay(true);
+            });
+            axum::serve(listener, app)
                 .with_graceful_shutdown(stop)
                 .await
                 .map_err(|e| e.to_string())

@@ -16,7 +16,9 @@ pub use request::{
     EmptyReason, PlanError, PlanEvent, PlanPhase, PlanRequest, PlanResult, PlanStats, PlannedGrasp,
     SupportPlaneSpec,
 };
-pub use sampler::{sample_candidates, SampleStats, SamplerKind, SamplerParams};
+pub use sampler::{
+    sample_candidates, sample_candidates_with_progress, SampleStats, SamplerKind, SamplerParams,
+};
 
 use crate::contact::Contact;
 use crate::grasp::{Grasp, NormalsFrom};
@@ -109,14 +111,16 @@ pub fn plan(
         seed: req.seed,
         attempts_per_candidate: req.attempts_per_candidate,
     };
-    let (cands, sstats) = sample_candidates(mesh, &sp, cancel);
+    let sampled = |done: usize| {
+        on_event(&PlanEvent::Progress {
+            phase: PlanPhase::Sampled,
+            done,
+            total: req.candidates,
+        })
+    };
+    let (cands, sstats) = sampler::sample_candidates_with_progress(mesh, &sp, cancel, &sampled);
     stats.sampled = sstats;
     stats.sample_s = t0.elapsed().as_secs_f64();
-    on_event(&PlanEvent::Progress {
-        phase: PlanPhase::Sampled,
-        done: cands.len(),
-        total: req.candidates,
-    });
     let finish = |grasps: Vec<PlannedGrasp>, reason: Option<EmptyReason>, mut stats: PlanStats| {
         stats.total_s = t0.elapsed().as_secs_f64();
         let cancelled = cancel.load(Ordering::Relaxed);

@@ -143,7 +143,20 @@ pub fn sample_candidates(
     p: &SamplerParams,
     cancel: &AtomicBool,
 ) -> (Vec<[Contact; 2]>, SampleStats) {
+    sample_candidates_with_progress(mesh, p, cancel, &|_| {})
+}
+
+/// [`sample_candidates`], calling `progress(kept_so_far)` as each chunk of candidates is
+/// done (from the worker threads; the counts grow monotonically in call order). The result
+/// is the same.
+pub fn sample_candidates_with_progress(
+    mesh: &Mesh,
+    p: &SamplerParams,
+    cancel: &AtomicBool,
+    progress: &(dyn Fn(usize) + Sync),
+) -> (Vec<[Contact; 2]>, SampleStats) {
     let chunks = p.count.div_ceil(CHUNK);
+    let kept = std::sync::Mutex::new(0usize);
     let budget = CHUNK * p.attempts_per_candidate.max(1);
     let parts: Vec<(Vec<[Contact; 2]>, usize)> = (0..chunks)
         .into_par_iter()
@@ -160,6 +173,11 @@ pub fn sample_candidates(
                 if let Some(pair) = draw(mesh, p, &mut rng) {
                     out.push(pair);
                 }
+            }
+            {
+                let mut k = kept.lock().expect("progress lock");
+                *k += out.len();
+                progress(*k);
             }
             (out, attempts)
         })
