@@ -15,6 +15,7 @@ pub mod gripper;
 pub mod grpc;
 mod json;
 pub mod mesh;
+pub mod middleware;
 pub mod metrics;
 pub mod planner;
 pub mod rest;

@@ -3,12 +3,20 @@
 //! [`start`] binds both listeners (port 0 picks free ports, for tests), preloads a directory
 //! of meshes into the store, marks the service ready and returns a handle with the bound
 //! addresses; [`Running::shutdown`] turns readiness off, stops accepting, lets in-flight
-//! requests finish and joins both servers.
+//! requests finish within the shutdown grace, then aborts what is left and joins both servers.
+//!
+//! Both servers go through the same [`crate::middleware`]: one [`OpsLayer`] (request ids,
+//! tracing, request metrics, API keys, shutdown) and one accept loop per listener (plain TCP
+//! or TLS).
 
+use crate::middleware::listener::Incoming;
+use crate::middleware::tls::{TlsAcceptors, TlsFiles};
+use crate::middleware::{auth::ApiKeys, metrics::RequestMetrics, Ops, OpsLayer, Transport};
 use crate::service::{LocalStore, MeshStore, Service, ServiceConfig, ServiceError, UploadMeta};
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::sync::Arc;
+use std::time::Duration;
 
 /// How to run the server.
 #[derive(Debug, Clone)]
@@ -37,6 +45,27 @@ impl Default for ServerConfig {
     }
 }
 
+/// Operations settings of the server (transport side), beside [`ServerConfig`].
+#[derive(Debug, Clone)]
+pub struct OpsConfig {
+    /// Accepted bearer tokens (empty: no auth).
+    pub api_keys: Vec<String>,
+    /// TLS on both listeners.
+    pub tls: Option<TlsFiles>,
+    /// How long in-flight requests get to finish at shutdown before they are aborted.
+    pub shutdown_grace: Duration,
+}
+
+impl Default for OpsConfig {
+    fn default() -> Self {
+        Self {
+            api_keys: Vec::new(),
+            tls: None,
+            shutdown_grace: Duration::from_secs(10),
+        }
+    }
+}
+
 /// A running server.
 pub struct Running {
     /// Bound gRPC address.
@@ -47,6 +76,8 @@ pub struct Running {
     pub service: Service,
     shutdown: tokio::sync::watch::Sender<bool>,
     tasks: Vec<tokio::task::JoinHandle<Result<(), String>>>,
+    drain: crate::middleware::shutdown::Drain,
+    grace: Duration,
 }
 
 /// Why the server could not start or stopped with an error.
@@ -71,6 +102,9 @@ pub enum ServerError {
         /// Why.
         error: ServiceError,
     },
+    /// The TLS files are unusable.
+    #[error("{0}")]
+    Tls(String),
     /// A transport failed while serving.
     #[error("server: {0}")]
     Serve(String),
@@ -114,8 +148,20 @@ pub async fn preload(service: &Service, dir: &std::path::Path) -> Result<usize, 
     Ok(paths.len())
 }
 
-/// Starts the server: opens the store, binds both listeners, preloads, then serves.
+/// Starts the server with the default [`OpsConfig`] (no auth, no TLS, 10 s grace).
 pub async fn start(config: ServerConfig) -> Result<Running, ServerError> {
+    start_with(config, OpsConfig::default()).await
+}
+
+/// Starts the server: opens the store, binds both listeners, preloads, then serves.
+pub async fn start_with(
+    config: ServerConfig,
+    ops_config: OpsConfig,
+) -> Result<Running, ServerError> {
+    let tls: Option<TlsAcceptors> = match &ops_config.tls {
+        Some(files) => Some(crate::middleware::tls::acceptors(files).map_err(ServerError::Tls)?),
+        None => None,
+    };
     let store: Arc<dyn MeshStore> =
         Arc::new(LocalStore::open(&config.store).map_err(ServiceError::from)?);
     tracing::info!(store = %store.describe(), "store opened");
@@ -142,75 +188,156 @@ pub async fn start(config: ServerConfig) -> Result<Running, ServerError> {
         let n = preload(&service, dir).await?;
         tracing::info!(meshes = n, dir = %dir.display(), "preload done");
     }
+    let mut metrics = crate::rest::metrics::Metrics::new();
+    let ops = Ops {
+        metrics: RequestMetrics::register(metrics.registry_mut()),
+        keys: ApiKeys::new(&ops_config.api_keys),
+        drain: Default::default(),
+    };
+    if ops.keys.enabled() {
+        tracing::info!(keys = ops_config.api_keys.len(), "API keys required");
+    }
     let (shutdown, rx) = tokio::sync::watch::channel(false);
     let signal = |mut rx: tokio::sync::watch::Receiver<bool>| async move {
         let _ = rx.wait_for(|v| *v).await;
     };
+    let serve_err = |e: std::io::Error| ServerError::Serve(e.to_string());
     let grpc = {
         let routes = crate::grpc::routes(service.clone());
-        // Small streamed messages: no Nagle delay (it costs ~40 ms per response otherwise).
-        let incoming = tokio_stream::StreamExt::map(
-            tokio_stream::wrappers::TcpListenerStream::new(grpc_listener),
-            |conn| {
-                conn.inspect(|tcp| {
-                    let _ = tcp.set_nodelay(true);
-                })
-            },
-        );
+        let incoming = Incoming::start(
+            grpc_listener,
+            tls.as_ref().map(|t| t.grpc.clone()),
+            ops.drain.clone(),
+            signal(rx.clone()),
+        )
+        .map_err(serve_err)?;
+        let layer = OpsLayer::new(ops.clone(), Transport::Grpc);
         let stop = signal(rx.clone());
         tokio::spawn(async move {
             tonic::transport::Server::builder()
+                .layer(layer)
                 .add_routes(routes)
-                .serve_with_incoming_shutdown(incoming, stop)
+                .serve_with_incoming_shutdown(incoming.into_stream(), stop)
                 .await
                 .map_err(|e| e.to_string())
         })
     };
     let http = {
-        let app = crate::rest::router(service.clone());
+        let app = crate::rest::router_with_metrics(service.clone(), metrics)
+            .layer(OpsLayer::new(ops.clone(), Transport::Http));
+        let incoming = Incoming::start(
+            http_listener,
+            tls.as_ref().map(|t| t.http.clone()),
+            ops.drain.clone(),
+            signal(rx.clone()),
+        )
+        .map_err(serve_err)?;
         let stop = signal(rx.clone());
         tokio::spawn(async move {
-            use axum::serve::ListenerExt;
-            let listener = http_listener.tap_io(|tcp| {
-                let _ = tcp.set_nodelay(true);
-            });
-            axum::serve(listener, app)
+            axum::serve(incoming, app)
                 .with_graceful_shutdown(stop)
                 .await
                 .map_err(|e| e.to_string())
         })
     };
     service.set_ready(true);
-    tracing::info!(%grpc_addr, %http_addr, "graspd serving");
+    tracing::info!(%grpc_addr, %http_addr, tls = tls.is_some(), "graspd serving");
     Ok(Running {
         grpc_addr,
         http_addr,
         service,
         shutdown,
         tasks: vec![grpc, http],
+        drain: ops.drain,
+        grace: ops_config.shutdown_grace,
     })
 }
 
+/// How long each late step of a shutdown waits (after aborting requests, after closing
+/// connections).
+const STEP: Duration = Duration::from_secs(1);
+
 impl Running {
-    /// Readiness off, stop accepting, let in-flight requests finish, join both servers.
+    /// [`Running::shutdown_with_grace`] with the configured grace.
     pub async fn shutdown(self) -> Result<(), ServerError> {
-        self.service.set_ready(false);
-        let _ = self.shutdown.send(true);
-        self.wait().await
+        let grace = self.grace;
+        self.shutdown_with_grace(grace).await
     }
 
-    /// Waits until both servers stop (after [`Running::shutdown`] or a failure).
-    pub async fn wait(self) -> Result<(), ServerError> {
-        for t in self.tasks {
-            t.await
-                .map_err(|e| ServerError::Serve(e.to_string()))?
-                .map_err(ServerError::Serve)?;
+    /// Shuts down: readiness off (`/readyz` 503, gRPC health NOT_SERVING), both listeners
+    /// stop accepting, in-flight requests and streams get `grace` to finish; then they are
+    /// aborted (503 / UNAVAILABLE; dropped streams cancel their computations), then every
+    /// connection is closed, and both servers are joined.
+    pub async fn shutdown_with_grace(self, grace: Duration) -> Result<(), ServerError> {
+        self.service.set_ready(false);
+        let _ = self.shutdown.send(true);
+        tracing::info!(
+            grace_s = grace.as_secs_f64(),
+            "shutting down: not ready, not accepting, draining"
+        );
+        let aborts: Vec<_> = self.tasks.iter().map(|t| t.abort_handle()).collect();
+        let mut joined = Box::pin(join(self.tasks));
+        if let Ok(r) = tokio::time::timeout(grace, &mut joined).await {
+            tracing::info!("drained");
+            return r;
+        }
+        tracing::warn!("shutdown grace over: aborting the requests still in flight");
+        self.drain.abort_requests();
+        if let Ok(r) = tokio::time::timeout(STEP, &mut joined).await {
+            return r;
+        }
+        self.drain.close_connections();
+        if let Ok(r) = tokio::time::timeout(STEP, &mut joined).await {
+            return r;
+        }
+        tracing::warn!("the servers did not stop: aborting them");
+        for a in aborts {
+            a.abort();
         }
         Ok(())
     }
 
-    /// A sender that triggers shutdown (for signal handlers).
+    /// Serves until `signal` resolves, then shuts down ([`Running::shutdown`]); returns early
+    /// with an error if a server stops by itself.
+    pub async fn serve_until(
+        mut self,
+        signal: impl std::future::Future<Output = ()>,
+    ) -> Result<(), ServerError> {
+        let failed = tokio::select! {
+            () = signal => None,
+            (r, _, _) = futures::future::select_all(self.tasks.iter_mut()) => Some(r),
+        };
+        match failed {
+            None => self.shutdown().await,
+            Some(r) => {
+                self.service.set_ready(false);
+                let e = match r {
+                    Ok(Ok(())) => "a server stopped by itself".to_string(),
+                    Ok(Err(e)) => e,
+                    Err(e) => e.to_string(),
+                };
+                Err(ServerError::Serve(e))
+            }
+        }
+    }
+
+    /// Waits until both servers stop (after [`Running::shutdown`] or a failure).
+    pub async fn wait(self) -> Result<(), ServerError> {
+        join(self.tasks).await
+    }
+
+    /// A sender that triggers shutdown (for signal handlers); the servers then stop as
+    /// [`Running::shutdown`] would, but without its grace (they wait for every request).
     pub fn shutdown_trigger(&self) -> tokio::sync::watch::Sender<bool> {
         self.shutdown.clone()
     }
+}
+
+async fn join(tasks: Vec<tokio::task::JoinHandle<Result<(), String>>>) -> Result<(), ServerError> {
+    for t in tasks {
+        t.await
+            .map_err(|e| ServerError::Serve(e.to_string()))?
+            .map_err(ServerError::Serve)?;
+    }
+    Ok(())
 }

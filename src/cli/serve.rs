@@ -1,10 +1,21 @@
 //! `graspd serve`: the gRPC + REST server over the service layer.
 
 use graspd::mesh::MeshLimits;
-use graspd::server::{start, ServerConfig};
+use graspd::middleware::tls::TlsFiles;
+use graspd::server::{start_with, OpsConfig, ServerConfig};
 use graspd::service::ServiceConfig;
 use std::net::SocketAddr;
 use std::path::PathBuf;
+use std::time::Duration;
+
+/// Log line format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LogFormat {
+    /// Human-readable lines.
+    Text,
+    /// One JSON object per line (with the request span's fields: request_id, route, ...).
+    Json,
+}
 
 /// Arguments of `graspd serve`. Every flag has a `GRASPD_*` environment fallback.
 #[derive(Debug, clap::Args)]
@@ -42,6 +53,64 @@ pub struct Args {
     /// Tokio worker threads for I/O (0: 2).
     #[arg(long, env = "GRASPD_IO_THREADS", default_value_t = 0)]
     pub io_threads: usize,
+    /// Log format (the level is set by GRASPD_LOG, default info, e.g. GRASPD_LOG=debug).
+    #[arg(long, env = "GRASPD_LOG_FORMAT", value_enum, default_value = "text")]
+    pub log_format: LogFormat,
+    /// Accepted API key (repeat for several; GRASPD_API_KEY takes a comma-separated list).
+    /// Every request must then send `Authorization: Bearer KEY`, except /healthz, /readyz,
+    /// /metrics and the gRPC health service. Default: none (no auth).
+    #[arg(
+        long = "api-key",
+        value_name = "KEY",
+        env = "GRASPD_API_KEY",
+        value_delimiter = ',',
+        hide_env_values = true
+    )]
+    pub api_keys: Vec<String>,
+    /// TLS certificate chain (PEM) for both listeners; needs --tls-key. Default: none (plain
+    /// TCP).
+    #[arg(
+        long,
+        value_name = "FILE",
+        env = "GRASPD_TLS_CERT",
+        requires = "tls_key"
+    )]
+    pub tls_cert: Option<PathBuf>,
+    /// TLS private key (PEM) for both listeners; needs --tls-cert. Default: none.
+    #[arg(
+        long,
+        value_name = "FILE",
+        env = "GRASPD_TLS_KEY",
+        requires = "tls_cert"
+    )]
+    pub tls_key: Option<PathBuf>,
+    /// On SIGTERM/SIGINT, how long in-flight requests and streams get to finish before they
+    /// are aborted (`10s`, `500ms`, `2m`, or seconds).
+    #[arg(long, env = "GRASPD_SHUTDOWN_GRACE", default_value = "10s", value_parser = parse_duration)]
+    pub shutdown_grace: Duration,
+}
+
+/// `"10s"`, `"500ms"`, `"2m"`, `"1h"` or plain seconds (`"1.5"`) → a duration.
+pub fn parse_duration(s: &str) -> Result<Duration, String> {
+    let t = s.trim();
+    let split = t.find(|c: char| c.is_ascii_alphabetic()).unwrap_or(t.len());
+    let (num, unit) = t.split_at(split);
+    let n: f64 = num
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?} is not a duration (e.g. 10s, 500ms, 2m, 1.5)"))?;
+    let scale = match unit.trim() {
+        "" | "s" | "sec" | "secs" => 1.0,
+        "ms" => 1e-3,
+        "m" | "min" => 60.0,
+        "h" => 3600.0,
+        u => {
+            return Err(format!(
+                "unknown duration unit {u:?} in {s:?}: use ms, s, m or h"
+            ))
+        }
+    };
+    Duration::try_from_secs_f64(n * scale).map_err(|e| format!("{s:?}: {e}"))
 }
 
 /// `"512M"` → 536870912.
@@ -72,13 +141,21 @@ pub fn parse_bytes(s: &str) -> Result<u64, String> {
 
 /// Runs the server until SIGINT or SIGTERM.
 pub fn run(a: Args) -> Result<(), String> {
-    let _ = tracing_subscriber::fmt()
+    let logs = tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_env("GRASPD_LOG")
                 .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
         )
-        .with_writer(std::io::stderr)
-        .try_init();
+        .with_writer(std::io::stderr);
+    let _ = match a.log_format {
+        LogFormat::Text => logs.try_init(),
+        LogFormat::Json => logs
+            .json()
+            .flatten_event(true)
+            .with_current_span(true)
+            .with_span_list(false)
+            .try_init(),
+    };
     let preload = Some(a.preload.clone()).filter(|_| !a.no_preload);
     if let Some(p) = &preload {
         if !p.is_dir() {
@@ -105,6 +182,14 @@ pub fn run(a: Args) -> Result<(), String> {
             ..ServiceConfig::default()
         },
     };
+    let ops = OpsConfig {
+        api_keys: a.api_keys,
+        tls: match (a.tls_cert, a.tls_key) {
+            (Some(cert), Some(key)) => Some(TlsFiles { cert, key }),
+            _ => None,
+        },
+        shutdown_grace: a.shutdown_grace,
+    };
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(if a.io_threads == 0 { 2 } else { a.io_threads })
         .thread_name("graspd-io")
@@ -112,45 +197,68 @@ pub fn run(a: Args) -> Result<(), String> {
         .build()
         .map_err(|e| format!("cannot start the runtime: {e}"))?;
     rt.block_on(async move {
-        let running = start(config).await.map_err(|e| e.to_string())?;
+        let running = start_with(config, ops).await.map_err(|e| e.to_string())?;
+        let signal = wait_for_signal();
         // One line on stdout that scripts and tests can wait for.
         println!(
             "graspd listening: grpc={} http={}",
             running.grpc_addr, running.http_addr
         );
-        let stop = running.shutdown_trigger();
-        tokio::spawn(async move {
-            wait_for_signal().await;
-            tracing::info!("signal received: shutting down");
-            let _ = stop.send(true);
-        });
-        let service = running.service.clone();
-        let mut trigger = running.shutdown_trigger().subscribe();
-        let _ = trigger.wait_for(|v| *v).await;
-        service.set_ready(false);
-        running.wait().await.map_err(|e| e.to_string())
+        running
+            .serve_until(async {
+                signal.await;
+                tracing::info!("signal received: shutting down");
+            })
+            .await
+            .map_err(|e| e.to_string())
     })
 }
 
-async fn wait_for_signal() {
+/// A future that resolves on SIGINT or SIGTERM; the handlers are installed at once (before
+/// the "listening" line), so an early SIGTERM shuts down cleanly too.
+fn wait_for_signal() -> impl std::future::Future<Output = ()> {
     #[cfg(unix)]
     {
         use tokio::signal::unix::{signal, SignalKind};
-        let mut term = signal(SignalKind::terminate()).expect("SIGTERM handler");
-        tokio::select! {
-            _ = tokio::signal::ctrl_c() => {}
-            _ = term.recv() => {}
+        let term = signal(SignalKind::terminate());
+        let int = signal(SignalKind::interrupt());
+        async move {
+            match (term, int) {
+                (Ok(mut term), Ok(mut int)) => {
+                    tokio::select! {
+                        _ = int.recv() => {}
+                        _ = term.recv() => {}
+                    }
+                }
+                _ => {
+                    tracing::error!("cannot install the signal handlers: Ctrl-C only");
+                    let _ = tokio::signal::ctrl_c().await;
+                }
+            }
         }
     }
     #[cfg(not(unix))]
     {
-        let _ = tokio::signal::ctrl_c().await;
+        async {
+            let _ = tokio::signal::ctrl_c().await;
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::parse_bytes;
+    use super::{parse_bytes, parse_duration};
+    use std::time::Duration;
+
+    #[test]
+    fn durations() {
+        assert_eq!(parse_duration("10s"), Ok(Duration::from_secs(10)));
+        assert_eq!(parse_duration("2"), Ok(Duration::from_secs(2)));
+        assert_eq!(parse_duration("500ms"), Ok(Duration::from_millis(500)));
+        assert_eq!(parse_duration("1.5m"), Ok(Duration::from_secs(90)));
+        assert!(parse_duration("-1s").is_err());
+        assert!(parse_duration("3 fortnights").is_err());
+    }
 
     #[test]
     fn sizes() {

@@ -74,6 +74,8 @@ pub fn router_with_metrics(service: Service, metrics: metrics::Metrics) -> Route
         .route("/readyz", get(ops::readyz))
         .route("/metrics", get(ops::metrics))
         .route("/openapi.json", get(ops::openapi))
+        // The route template, for the request metrics of `crate::middleware`.
+        .route_layer(axum::middleware::from_fn(crate::middleware::matched_path))
         .fallback(no_route)
         .with_state(state);
     // The problem middleware wraps the whole API (not each route), so that it sees the
