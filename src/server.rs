@@ -135,14 +135,13 @@ pub async fn preload(service: &Service, dir: &std::path::Path) -> Result<usize, 
                 .map(str::to_string),
             ..UploadMeta::default()
         };
-        let info =
-            service
-                .upload_bytes(meta, bytes)
-                .await
-                .map_err(|error| ServerError::Preload {
-                    path: path.clone(),
-                    error,
-                })?;
+        let info = service
+            .upload_bytes(meta, bytes, &Default::default())
+            .await
+            .map_err(|error| ServerError::Preload {
+                path: path.clone(),
+                error,
+            })?;
         tracing::info!(mesh_id = %info.id, name = %info.name, "preloaded");
     }
     Ok(paths.len())

@@ -971,7 +971,10 @@ async fn openapi_document_describes_the_api() {
         .iter()
         .map(|p| p["name"].as_str().unwrap())
         .collect();
-    assert_eq!(params, BTreeSet::from(["format", "units", "name"]));
+    assert_eq!(
+        params,
+        BTreeSet::from(["format", "units", "name", "timeout_ms"])
+    );
     // The streams and the problem documents are documented.
     for p in ["/v1/meshes/{id}/score", "/v1/meshes/{id}/plan"] {
         let ok = &paths[p]["post"]["responses"]["200"]["content"];

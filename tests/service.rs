@@ -7,14 +7,20 @@ use graspd::mesh::write_obj;
 use graspd::planner::PlanRequest;
 use graspd::score::{Metric, ScoreSettings};
 use graspd::service::{
-    LocalStore, PlanCall, PlanStreamEvent, ScoreRequest, Service, ServiceConfig, ServiceError,
-    UploadMeta,
+    LocalStore, PlanCall, PlanStreamEvent, RequestContext, ScoreRequest, Service, ServiceConfig,
+    ServiceError, UploadMeta,
 };
 use graspd::shapes;
 use nalgebra::Vector3;
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+
+/// No deadline of its own (the service's default applies).
+fn ctx() -> &'static RequestContext {
+    static CTX: std::sync::OnceLock<RequestContext> = std::sync::OnceLock::new();
+    CTX.get_or_init(RequestContext::default)
+}
 
 fn service(dir: &std::path::Path) -> Service {
     let store = Arc::new(LocalStore::open(dir).unwrap());
@@ -55,9 +61,12 @@ fn meta(name: &str) -> UploadMeta {
 async fn ids_are_content_addresses_of_bytes_and_options() {
     let dir = tempfile::tempdir().unwrap();
     let s = service(dir.path());
-    let a = s.upload_bytes(meta("a.obj"), box_obj()).await.unwrap();
+    let a = s
+        .upload_bytes(meta("a.obj"), box_obj(), ctx())
+        .await
+        .unwrap();
     let b = s
-        .upload_bytes(meta("other-name.obj"), box_obj())
+        .upload_bytes(meta("other-name.obj"), box_obj(), ctx())
         .await
         .unwrap();
     assert_eq!(a.id, b.id, "same bytes and options, same id");
@@ -69,6 +78,7 @@ async fn ids_are_content_addresses_of_bytes_and_options() {
                 ..meta("a.obj")
             },
             box_obj(),
+            ctx(),
         )
         .await
         .unwrap();
@@ -80,6 +90,7 @@ async fn ids_are_content_addresses_of_bytes_and_options() {
                 ..meta("a.obj")
             },
             box_obj(),
+            ctx(),
         )
         .await
         .unwrap();
@@ -91,7 +102,11 @@ async fn ids_are_content_addresses_of_bytes_and_options() {
     let dir2 = tempfile::tempdir().unwrap();
     let other = service(dir2.path());
     assert_eq!(
-        other.upload_bytes(meta("x"), box_obj()).await.unwrap().id,
+        other
+            .upload_bytes(meta("x"), box_obj(), ctx())
+            .await
+            .unwrap()
+            .id,
         a.id
     );
 }
@@ -100,7 +115,10 @@ async fn ids_are_content_addresses_of_bytes_and_options() {
 async fn bad_uploads_are_refused_and_store_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let s = service(dir.path());
-    let good = s.upload_bytes(meta("box.obj"), box_obj()).await.unwrap();
+    let good = s
+        .upload_bytes(meta("box.obj"), box_obj(), ctx())
+        .await
+        .unwrap();
     for (name, bytes, kind) in [
         ("empty.obj", Vec::new(), "invalid_mesh"),
         (
@@ -114,7 +132,7 @@ async fn bad_uploads_are_refused_and_store_nothing() {
             "invalid_mesh",
         ),
     ] {
-        let e = s.upload_bytes(meta(name), bytes).await.unwrap_err();
+        let e = s.upload_bytes(meta(name), bytes, ctx()).await.unwrap_err();
         assert_eq!(e.kind(), kind, "{name}: {e}");
     }
     let e = s
@@ -124,6 +142,7 @@ async fn bad_uploads_are_refused_and_store_nothing() {
                 ..meta("x")
             },
             box_obj(),
+            ctx(),
         )
         .await
         .unwrap_err();
@@ -145,7 +164,10 @@ async fn size_cap_is_enforced_while_streaming() {
     let s = Service::new(config, store).unwrap();
     // An endless body: refused after the cap, never read to its end.
     let chunks = futures::stream::repeat_with(|| Ok(bytes::Bytes::from(vec![b'#'; 1000])));
-    let e = s.upload_mesh(meta("big.obj"), chunks).await.unwrap_err();
+    let e = s
+        .upload_mesh(meta("big.obj"), chunks, ctx())
+        .await
+        .unwrap_err();
     match e {
         ServiceError::TooLarge { limit, max, .. } => {
             assert_eq!(limit, "max_mesh_bytes");
@@ -160,8 +182,14 @@ async fn restart_scans_without_parsing_and_keeps_every_mesh() {
     let dir = tempfile::tempdir().unwrap();
     let (a, b) = {
         let s = service(dir.path());
-        let a = s.upload_bytes(meta("box.obj"), box_obj()).await.unwrap();
-        let b = s.upload_bytes(meta("pawn.obj"), pawn_obj()).await.unwrap();
+        let a = s
+            .upload_bytes(meta("box.obj"), box_obj(), ctx())
+            .await
+            .unwrap();
+        let b = s
+            .upload_bytes(meta("pawn.obj"), pawn_obj(), ctx())
+            .await
+            .unwrap();
         (a, b)
     };
     // Debris of a killed upload: a staging file and mesh bytes without a record.
@@ -195,7 +223,7 @@ async fn restart_scans_without_parsing_and_keeps_every_mesh() {
     let calls = (0..8).map(|_| {
         let s = s.clone();
         let id = b.id.clone();
-        tokio::spawn(async move { s.mesh(&id).await.map(|m| m.triangles().len()) })
+        tokio::spawn(async move { s.mesh(&id, ctx()).await.map(|m| m.triangles().len()) })
     });
     let counts: Vec<_> = futures::future::join_all(calls).await;
     for c in counts {
@@ -217,7 +245,12 @@ async fn paging_walks_every_mesh_once_in_id_order() {
         let raw = shapes::box_mesh_subdivided(Vector3::new(0.01 * n as f64, 0.04, 0.06), 1);
         let mut bytes = Vec::new();
         write_obj(&raw, &mut bytes).unwrap();
-        want.push(s.upload_bytes(meta("b.obj"), bytes).await.unwrap().id);
+        want.push(
+            s.upload_bytes(meta("b.obj"), bytes, ctx())
+                .await
+                .unwrap()
+                .id,
+        );
     }
     want.sort();
     let mut seen = Vec::new();
@@ -252,7 +285,10 @@ async fn paging_walks_every_mesh_once_in_id_order() {
 async fn score_stream_yields_each_index_once_with_the_core_values() {
     let dir = tempfile::tempdir().unwrap();
     let s = service(dir.path());
-    let info = s.upload_bytes(meta("box.obj"), box_obj()).await.unwrap();
+    let info = s
+        .upload_bytes(meta("box.obj"), box_obj(), ctx())
+        .await
+        .unwrap();
     let bb = info.report.bounding_box;
     let mut grasps = Vec::new();
     for i in 0..20 {
@@ -268,20 +304,24 @@ async fn score_stream_yields_each_index_once_with_the_core_values() {
         ..ScoreSettings::default()
     };
     let items: Vec<_> = s
-        .score(ScoreRequest {
-            mesh_id: info.id.clone(),
-            grasps: grasps.clone(),
-            settings: settings.clone(),
-        })
+        .score(
+            ScoreRequest {
+                mesh_id: info.id.clone(),
+                grasps: grasps.clone(),
+                settings: settings.clone(),
+            },
+            ctx(),
+        )
         .await
         .unwrap()
+        .map(Result::unwrap)
         .collect()
         .await;
     assert_eq!(items.len(), 21);
     let mut seen: Vec<_> = items.iter().map(|i| i.index).collect();
     seen.sort();
     assert_eq!(seen, (0..21).collect::<Vec<_>>());
-    let mesh = s.mesh(&info.id).await.unwrap();
+    let mesh = s.mesh(&info.id, ctx()).await.unwrap();
     for it in &items {
         if it.index == 20 {
             let e = it.error.as_ref().expect("item error");
@@ -295,14 +335,17 @@ async fn score_stream_yields_each_index_once_with_the_core_values() {
         assert_eq!(got.gravity_resistance, want.gravity_resistance);
     }
     let e = s
-        .score(ScoreRequest {
-            mesh_id: info.id,
-            grasps,
-            settings: ScoreSettings {
-                mu: -1.0,
-                ..settings
+        .score(
+            ScoreRequest {
+                mesh_id: info.id,
+                grasps,
+                settings: ScoreSettings {
+                    mu: -1.0,
+                    ..settings
+                },
             },
-        })
+            ctx(),
+        )
         .await
         .err()
         .unwrap();
@@ -323,14 +366,21 @@ fn pawn_plan(candidates: usize) -> PlanRequest {
 async fn plan_stream_is_progress_then_ranked_grasps_then_one_summary() {
     let dir = tempfile::tempdir().unwrap();
     let s = service(dir.path());
-    let info = s.upload_bytes(meta("pawn.obj"), pawn_obj()).await.unwrap();
+    let info = s
+        .upload_bytes(meta("pawn.obj"), pawn_obj(), ctx())
+        .await
+        .unwrap();
     let run = || async {
-        s.plan(PlanCall {
-            mesh_id: info.id.clone(),
-            request: pawn_plan(200),
-        })
+        s.plan(
+            PlanCall {
+                mesh_id: info.id.clone(),
+                request: pawn_plan(200),
+            },
+            ctx(),
+        )
         .await
         .unwrap()
+        .map(Result::unwrap)
         .collect::<Vec<_>>()
         .await
     };
@@ -383,19 +433,25 @@ async fn plan_stream_is_progress_then_ranked_grasps_then_one_summary() {
 async fn dropping_a_plan_stream_frees_the_pool() {
     let dir = tempfile::tempdir().unwrap();
     let s = service(dir.path());
-    let info = s.upload_bytes(meta("pawn.obj"), pawn_obj()).await.unwrap();
+    let info = s
+        .upload_bytes(meta("pawn.obj"), pawn_obj(), ctx())
+        .await
+        .unwrap();
     let mut req = pawn_plan(50_000);
     req.score.samples = 1000;
     req.adaptive = false;
     let mut stream = s
-        .plan(PlanCall {
-            mesh_id: info.id,
-            request: req,
-        })
+        .plan(
+            PlanCall {
+                mesh_id: info.id,
+                request: req,
+            },
+            ctx(),
+        )
         .await
         .unwrap();
     let first = stream.next().await;
-    assert!(matches!(first, Some(PlanStreamEvent::Progress { .. })));
+    assert!(matches!(first, Some(Ok(PlanStreamEvent::Progress { .. }))));
     assert_eq!(s.pool().stats().jobs_in_flight.load(Ordering::Relaxed), 1);
     drop(stream);
     let t0 = Instant::now();
@@ -430,10 +486,16 @@ async fn unknown_and_malformed_ids() {
 async fn delete_removes_record_bytes_and_cache_entry() {
     let dir = tempfile::tempdir().unwrap();
     let s = service(dir.path());
-    let info = s.upload_bytes(meta("box.obj"), box_obj()).await.unwrap();
+    let info = s
+        .upload_bytes(meta("box.obj"), box_obj(), ctx())
+        .await
+        .unwrap();
     s.delete_mesh(&info.id).await.unwrap();
     assert_eq!(s.get_mesh(&info.id).await.unwrap_err().kind(), "not_found");
-    assert_eq!(s.mesh(&info.id).await.unwrap_err().kind(), "not_found");
+    assert_eq!(
+        s.mesh(&info.id, ctx()).await.unwrap_err().kind(),
+        "not_found"
+    );
     assert_eq!(
         std::fs::read_dir(dir.path().join("meshes"))
             .unwrap()
@@ -442,7 +504,10 @@ async fn delete_removes_record_bytes_and_cache_entry() {
     );
     // Re-uploading brings it back under the same id.
     assert_eq!(
-        s.upload_bytes(meta("box.obj"), box_obj()).await.unwrap().id,
+        s.upload_bytes(meta("box.obj"), box_obj(), ctx())
+            .await
+            .unwrap()
+            .id,
         info.id
     );
 }

@@ -8,7 +8,7 @@ use super::convert::{input, output, plan};
 use super::proto::grasp_planner_server::GraspPlanner;
 use super::proto::{self, upload_mesh_request::Payload};
 use super::status::from_client_stream;
-use crate::service::{PlanStreamEvent, Service, ServiceError};
+use crate::service::{parse_grpc_timeout, PlanStreamEvent, RequestContext, Service, ServiceError};
 use futures::stream::{BoxStream, StreamExt};
 use tonic::{Request, Response, Status, Streaming};
 use tracing::Instrument;
@@ -23,6 +23,27 @@ impl GraspPlannerService {
     /// The adapter over `service`.
     pub fn new(service: Service) -> Self {
         Self { service }
+    }
+}
+
+/// The request's context: its deadline from the `grpc-timeout` header (tonic passes the
+/// header through; the response stream's own deadline is enforced by the service) and its
+/// id from `x-request-id`.
+fn context<T>(request: &Request<T>) -> RequestContext {
+    let md = request.metadata();
+    let deadline = md
+        .get("grpc-timeout")
+        .and_then(|v| v.to_str().ok())
+        .and_then(parse_grpc_timeout)
+        .and_then(|t| std::time::Instant::now().checked_add(t));
+    let request_id = md
+        .get("x-request-id")
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or_default()
+        .to_string();
+    RequestContext {
+        deadline,
+        request_id,
     }
 }
 
@@ -67,15 +88,17 @@ fn upload_chunks(
     })
 }
 
-/// The plan stream, with a guarantee: it ends with a summary, or with an INTERNAL error
-/// when the planner stopped without one (a failure the server logged).
+/// The plan stream, with a guarantee: it ends with a summary, with the service's error
+/// (DEADLINE_EXCEEDED, ...), or with an INTERNAL error when the planner stopped without
+/// either (a failure the server logged).
 fn plan_stream(
-    events: BoxStream<'static, PlanStreamEvent>,
+    events: BoxStream<'static, Result<PlanStreamEvent, ServiceError>>,
 ) -> BoxStream<'static, Result<proto::PlanGraspsEvent, Status>> {
     futures::stream::unfold(Some((events, false)), |state| async move {
         let (mut events, summarised) = state?;
         match events.next().await {
-            Some(e) => {
+            Some(Err(e)) => Some((Err(Status::from(e)), None)),
+            Some(Ok(e)) => {
                 let summarised = summarised || matches!(e, PlanStreamEvent::Summary(_));
                 Some((Ok(output::plan_event(e)), Some((events, summarised))))
             }
@@ -102,10 +125,14 @@ impl GraspPlanner for GraspPlannerService {
             method = "UploadMesh",
             mesh_id = tracing::field::Empty
         );
+        let ctx = context(&request);
         async move {
             let mut body = request.into_inner();
             let meta = input::upload_meta(upload_header(&mut body).await?);
-            let info = self.service.upload_mesh(meta, upload_chunks(body)).await?;
+            let info = self
+                .service
+                .upload_mesh(meta, upload_chunks(body), &ctx)
+                .await?;
             tracing::Span::current().record("mesh_id", info.id.as_str());
             Ok(Response::new(output::mesh(info)))
         }
@@ -157,14 +184,17 @@ impl GraspPlanner for GraspPlannerService {
         &self,
         request: Request<proto::ScoreGraspsRequest>,
     ) -> Result<Response<Self::ScoreGraspsStream>, Status> {
+        let ctx = context(&request);
         let r = request.into_inner();
         let span = span("ScoreGrasps", &r.mesh_id);
         async move {
             let req = input::score_request(r)?;
             tracing::debug!(grasps = req.grasps.len(), "scoring");
-            let items = self.service.score(req).await?;
+            let items = self.service.score(req, &ctx).await?;
             Ok(Response::new(
-                items.map(|i| Ok(output::score_item(i))).boxed(),
+                items
+                    .map(|i| i.map(output::score_item).map_err(Status::from))
+                    .boxed(),
             ))
         }
         .instrument(span)
@@ -177,12 +207,13 @@ impl GraspPlanner for GraspPlannerService {
         &self,
         request: Request<proto::PlanGraspsRequest>,
     ) -> Result<Response<Self::PlanGraspsStream>, Status> {
+        let ctx = context(&request);
         let r = request.into_inner();
         let span = span("PlanGrasps", &r.mesh_id);
         async move {
             let call = plan::plan_call(r)?;
             tracing::debug!(candidates = call.request.candidates, "planning");
-            let events = self.service.plan(call).await?;
+            let events = self.service.plan(call, &ctx).await?;
             Ok(Response::new(plan_stream(events)))
         }
         .instrument(span)

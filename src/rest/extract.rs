@@ -2,7 +2,8 @@
 //! negotiation between one JSON document and an NDJSON stream, and the NDJSON body.
 
 use super::problem::Problem;
-use crate::service::ServiceError;
+use super::AppState;
+use crate::service::{RequestContext, ServiceError};
 use axum::body::{Body, Bytes};
 use axum::extract::{FromRequest, FromRequestParts, Request};
 use axum::http::request::Parts;
@@ -12,14 +13,12 @@ use futures::{Stream, StreamExt};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-/// Largest JSON request body (bytes) of the score and plan routes.
-pub const MAX_JSON_BODY_BYTES: usize = 32 << 20;
-
 /// The NDJSON media type.
 pub const NDJSON: &str = "application/x-ndjson";
 
-/// A JSON request body (see [`super::json::from_body`]): `Content-Type: application/json`
-/// (or any `+json` type) unless the body is empty; at most [`MAX_JSON_BODY_BYTES`].
+/// A JSON request body (see [`super::json::from_body_limited`]): `Content-Type:
+/// application/json` (or any `+json` type) unless the body is empty; at most the service's
+/// `limits.max_json_bytes` bytes, nested at most `limits.max_json_depth` deep.
 pub struct JsonBody<T>(pub T);
 
 fn is_json(content_type: &str) -> bool {
@@ -32,23 +31,26 @@ fn is_json(content_type: &str) -> bool {
     mime == "application/json" || (mime.starts_with("application/") && mime.ends_with("+json"))
 }
 
-impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for JsonBody<T> {
+impl<T: DeserializeOwned> FromRequest<AppState> for JsonBody<T> {
     type Rejection = Problem;
 
-    async fn from_request(req: Request, _state: &S) -> Result<Self, Problem> {
+    async fn from_request(req: Request, state: &AppState) -> Result<Self, Problem> {
+        let limits = *state.service.limits();
         let content_type = req
             .headers()
             .get(header::CONTENT_TYPE)
             .map(|v| v.to_str().unwrap_or("(not text)").to_string());
-        let bytes =
-            read_bounded(req.into_body(), MAX_JSON_BODY_BYTES, "max_json_body_bytes").await?;
+        let bytes = read_bounded(req.into_body(), limits.max_json_bytes, "max_json_bytes").await?;
         let empty = bytes.iter().all(u8::is_ascii_whitespace);
         match &content_type {
             Some(ct) if !is_json(ct) => return Err(Problem::unsupported_media_type(Some(ct))),
             None if !empty => return Err(Problem::unsupported_media_type(None)),
             _ => {}
         }
-        Ok(JsonBody(super::json::from_body(&bytes)?))
+        Ok(JsonBody(super::json::from_body_limited(
+            &bytes,
+            limits.max_json_depth,
+        )?))
     }
 }
 
@@ -138,6 +140,59 @@ impl<S: Send + Sync> FromRequestParts<S> for MeshIdPath {
             Err(e) => Err(ServiceError::invalid("mesh_id", e.body_text()).into()),
         }
     }
+}
+
+/// The `?timeout_ms=` of the score, plan and upload routes.
+#[derive(Debug, Default, serde::Deserialize, utoipa::IntoParams)]
+#[serde(default)]
+#[into_params(parameter_in = Query)]
+pub struct TimeoutParams {
+    /// Deadline of the request (ms, a positive integer); the server's default timeout
+    /// applies when absent (the earlier of the two). Past it the answer is 504 (or, in an
+    /// NDJSON stream, a last line `{"error": problem}`).
+    #[param(value_type = Option<u64>, minimum = 1)]
+    pub timeout_ms: Option<String>,
+}
+
+/// Header carrying a request id (logged with the request).
+pub const REQUEST_ID: &str = "x-request-id";
+
+/// The request's context: its deadline from `timeout_ms` (400 unless a positive integer)
+/// and its id from `x-request-id`.
+pub fn request_context(
+    headers: &HeaderMap,
+    timeout_ms: Option<&str>,
+) -> Result<RequestContext, ServiceError> {
+    let mut ctx = match timeout_ms {
+        None => RequestContext::default(),
+        Some(t) => match t.trim().parse::<u64>() {
+            Ok(ms) if ms > 0 => RequestContext::with_timeout(std::time::Duration::from_millis(ms)),
+            _ => {
+                return Err(ServiceError::invalid(
+                    "timeout_ms",
+                    format!("must be a positive integer (milliseconds), got {t:?}"),
+                ))
+            }
+        },
+    };
+    ctx.request_id = headers
+        .get(REQUEST_ID)
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or_default()
+        .to_string();
+    Ok(ctx)
+}
+
+/// The last line of an NDJSON stream that failed (e.g. its deadline passed):
+/// `{"error": problem}`.
+pub fn ndjson_error_line(e: ServiceError, instance: &str) -> Result<Bytes, std::io::Error> {
+    #[derive(Serialize)]
+    struct ErrorLine {
+        error: Problem,
+    }
+    let mut error = Problem::from(e);
+    error.instance = Some(instance.to_string());
+    ndjson_line(&ErrorLine { error })
 }
 
 /// Whether the client asked for an NDJSON stream: `Accept` gives `application/x-ndjson`

@@ -1,7 +1,10 @@
 //! `POST /v1/meshes/{id}/score` and `POST /v1/meshes/{id}/plan`: one JSON document, or an
 //! NDJSON stream with `Accept: application/x-ndjson`.
 
-use super::extract::{ndjson, ndjson_line, ndjson_lines, wants_ndjson, JsonBody, MeshIdPath};
+use super::extract::{
+    ndjson_error_line, ndjson_line, ndjson_lines, request_context, wants_ndjson, JsonBody,
+    MeshIdPath, Query, TimeoutParams,
+};
 use super::problem::Problem;
 use super::AppState;
 use crate::planner::{PlanRequest, PlannedGrasp};
@@ -12,7 +15,7 @@ use axum::extract::State;
 use axum::http::HeaderMap;
 use axum::response::{IntoResponse, Response};
 use axum::Json;
-use futures::StreamExt;
+use futures::{StreamExt, TryStreamExt};
 use serde::Serialize;
 
 /// The body's request for the mesh `id` of the path: a body `mesh_id`, when given (not
@@ -49,7 +52,7 @@ pub struct ScoreResponse {
     path = "/v1/meshes/{id}/score",
     tag = "grasps",
     operation_id = "score_grasps",
-    params(("id" = String, Path, description = "Mesh id (32 lowercase hex digits)")),
+    params(("id" = String, Path, description = "Mesh id (32 lowercase hex digits)"), TimeoutParams),
     request_body(content = ScoreRequest, content_type = "application/json",
         description = "Grasps and settings; keys may also be lowerCamelCase"),
     responses(
@@ -60,8 +63,10 @@ pub struct ScoreResponse {
             )),
         (status = 400, description = "A malformed request: the problem's `field` names the offending value", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such mesh", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "More grasps than `max_grasps_per_request`, or a body over 32 MiB", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Over a request limit (`max_grasps_per_request`, `max_samples`, `max_json_bytes`, `max_json_depth`): the detail names it and the value", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "The body is not `application/json`", body = Problem, content_type = "application/problem+json"),
+        (status = 429, description = "The compute pool is full (`max_queue`): retry after `Retry-After` seconds", body = Problem, content_type = "application/problem+json"),
+        (status = 504, description = "The deadline (`timeout_ms` or the server's default) passed", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "The mesh store is unavailable", body = Problem, content_type = "application/problem+json"),
         (status = 500, description = "A bug", body = Problem, content_type = "application/problem+json"),
     )
@@ -69,14 +74,22 @@ pub struct ScoreResponse {
 pub async fn score_grasps(
     State(app): State<AppState>,
     MeshIdPath(id): MeshIdPath,
+    Query(q): Query<TimeoutParams>,
     headers: HeaderMap,
     JsonBody(request): JsonBody<ScoreRequest>,
 ) -> Result<Response, Problem> {
-    let items = app.service.score(for_path(request, id)?).await?;
+    let ctx = request_context(&headers, q.timeout_ms.as_deref())?;
+    let instance = format!("/v1/meshes/{id}/score");
+    let items = app.service.score(for_path(request, id)?, &ctx).await?;
     if wants_ndjson(&headers) {
-        return Ok(ndjson(items));
+        // A failed stream (its deadline passed) ends with a line `{"error": problem}`.
+        let lines = items.map(move |item| match item {
+            Ok(item) => ndjson_line(&item),
+            Err(e) => ndjson_error_line(e, &instance),
+        });
+        return Ok(ndjson_lines(lines));
     }
-    let mut results: Vec<ScoreItem> = items.collect().await;
+    let mut results: Vec<ScoreItem> = items.try_collect().await?;
     results.sort_by_key(|r| r.index);
     Ok(Json(ScoreResponse { results }).into_response())
 }
@@ -102,7 +115,7 @@ pub struct PlanResponse {
     path = "/v1/meshes/{id}/plan",
     tag = "grasps",
     operation_id = "plan_grasps",
-    params(("id" = String, Path, description = "Mesh id (32 lowercase hex digits)")),
+    params(("id" = String, Path, description = "Mesh id (32 lowercase hex digits)"), TimeoutParams),
     request_body(content = PlanRequest, content_type = "application/json",
         description = "Plan parameters (all optional; an empty body plans with the defaults); keys may also be lowerCamelCase"),
     responses(
@@ -113,8 +126,10 @@ pub struct PlanResponse {
             )),
         (status = 400, description = "A malformed request: the problem's `field` names the offending value", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such mesh", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "A body over 32 MiB", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Over a request limit (`max_candidates`, `max_samples`, `max_json_bytes`, `max_json_depth`): the detail names it and the value", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "The body is not `application/json`", body = Problem, content_type = "application/problem+json"),
+        (status = 429, description = "The compute pool is full (`max_queue`): retry after `Retry-After` seconds", body = Problem, content_type = "application/problem+json"),
+        (status = 504, description = "The deadline (`timeout_ms` or the server's default) passed", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "The mesh store is unavailable", body = Problem, content_type = "application/problem+json"),
         (status = 500, description = "A bug (e.g. the plan ended without a summary)", body = Problem, content_type = "application/problem+json"),
     )
@@ -122,30 +137,41 @@ pub struct PlanResponse {
 pub async fn plan_grasps(
     State(app): State<AppState>,
     MeshIdPath(id): MeshIdPath,
+    Query(q): Query<TimeoutParams>,
     headers: HeaderMap,
     JsonBody(request): JsonBody<PlanRequest>,
 ) -> Result<Response, Problem> {
+    let ctx = request_context(&headers, q.timeout_ms.as_deref())?;
+    let instance = format!("/v1/meshes/{id}/plan");
     let events = app
         .service
-        .plan(PlanCall {
-            mesh_id: id,
-            request,
-        })
+        .plan(
+            PlanCall {
+                mesh_id: id,
+                request,
+            },
+            &ctx,
+        )
         .await?;
     if wants_ndjson(&headers) {
-        // A plan stream ends with its summary; one that ends without (the planner failed
-        // after validation) is aborted, so the client sees a truncated response.
-        let mut summarised = false;
+        // A plan stream ends with its summary, or with a line `{"error": problem}` (its
+        // deadline passed, or the planner failed); one that ends with neither is aborted,
+        // so the client sees a truncated response.
+        let mut ended = false;
         let lines = events
             .map(Some)
             .chain(futures::stream::once(async { None }))
             .filter_map(move |e| {
                 let line = match e {
-                    Some(e) => {
-                        summarised |= matches!(e, PlanStreamEvent::Summary(_));
+                    Some(Ok(e)) => {
+                        ended |= matches!(e, PlanStreamEvent::Summary(_));
                         Some(ndjson_line(&e))
                     }
-                    None if summarised => None,
+                    Some(Err(e)) => {
+                        ended = true;
+                        Some(ndjson_error_line(e, &instance))
+                    }
+                    None if ended => None,
                     None => {
                         tracing::error!("a plan stream ended without a summary");
                         Some(Err(std::io::Error::other(
@@ -161,7 +187,7 @@ pub async fn plan_grasps(
     let mut summary = None;
     let mut events = events;
     while let Some(e) = events.next().await {
-        match e {
+        match e? {
             PlanStreamEvent::Progress { .. } => {}
             PlanStreamEvent::Grasp(g) => grasps.push(*g),
             PlanStreamEvent::Summary(s) => summary = Some(*s),

@@ -93,15 +93,66 @@ fn convert(value: Value, path: &mut String, changed: &mut bool) -> Result<Value,
     }
 }
 
+/// The deepest nesting of arrays and objects in a JSON text (brackets inside strings do not
+/// count). Linear, no allocation: run before parsing, so that a deeply nested body is
+/// refused before any recursion.
+pub fn nesting_depth(bytes: &[u8]) -> usize {
+    let (mut depth, mut deepest) = (0usize, 0usize);
+    let (mut in_string, mut escaped) = (false, false);
+    for &b in bytes {
+        if in_string {
+            if escaped {
+                escaped = false;
+            } else if b == b'\\' {
+                escaped = true;
+            } else if b == b'"' {
+                in_string = false;
+            }
+            continue;
+        }
+        match b {
+            b'"' => in_string = true,
+            b'[' | b'{' => {
+                depth += 1;
+                deepest = deepest.max(depth);
+            }
+            b']' | b'}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    deepest
+}
+
+/// [`from_body_limited`] with the default depth limit.
+pub fn from_body<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ServiceError> {
+    from_body_limited(
+        bytes,
+        crate::service::RequestLimits::default().max_json_depth,
+    )
+}
+
 /// Parses a request body into `T`: an empty body is `{}` (every field at its default);
 /// lowerCamelCase keys are accepted. Errors are [`ServiceError::InvalidArgument`] whose
-/// field is the JSON path of the offending value (`body` for the document itself).
-pub fn from_body<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ServiceError> {
+/// field is the JSON path of the offending value (`body` for the document itself), or
+/// [`ServiceError::TooLarge`] (`max_json_depth`) for a body nested deeper than `max_depth`
+/// (checked before parsing).
+pub fn from_body_limited<T: DeserializeOwned>(
+    bytes: &[u8],
+    max_depth: usize,
+) -> Result<T, ServiceError> {
     let bytes: &[u8] = if bytes.iter().all(u8::is_ascii_whitespace) {
         b"{}"
     } else {
         bytes
     };
+    let depth = nesting_depth(bytes);
+    if depth > max_depth {
+        return Err(ServiceError::TooLarge {
+            limit: "max_json_depth".into(),
+            value: depth as u64,
+            max: max_depth as u64,
+        });
+    }
     let value: Value = serde_json::from_slice(bytes)
         .map_err(|e| ServiceError::invalid("body", format!("the body is not valid JSON: {e}")))?;
     let (converted, changed) = snake_case_keys(value).map_err(|d| {
@@ -142,6 +193,19 @@ pub fn from_body<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ServiceError> {
 mod tests {
     use super::*;
     use serde_json::json;
+
+    #[test]
+    fn nesting_depth_ignores_strings() {
+        assert_eq!(nesting_depth(b"{}"), 1);
+        assert_eq!(nesting_depth(b"1"), 0);
+        assert_eq!(nesting_depth(br#"{"a": [[1], {"b": []}]}"#), 4);
+        assert_eq!(nesting_depth(br#"{"a": "[[[[{{{\"[["}"#), 1);
+        let deep = format!("{}{}", "[".repeat(100), "]".repeat(100));
+        assert_eq!(nesting_depth(deep.as_bytes()), 100);
+        let e = from_body_limited::<serde_json::Value>(deep.as_bytes(), 64).unwrap_err();
+        assert_eq!(e.kind(), "too_large");
+        assert!(e.to_string().contains("max_json_depth: 100"), "{e}");
+    }
 
     #[test]
     fn keys_to_snake_case() {

@@ -1,6 +1,6 @@
 //! `/v1/meshes`: upload (streamed), list, get, delete.
 
-use super::extract::{body_error, drain, MeshIdPath, Query};
+use super::extract::{body_error, drain, request_context, MeshIdPath, Query};
 use super::problem::Problem;
 use super::AppState;
 use crate::service::{ListMeshesRequest, MeshInfo, MeshPage, UploadMeta};
@@ -60,6 +60,10 @@ pub struct UploadParams {
     pub units: Option<String>,
     /// A display name, e.g. the file name (its extension breaks format-detection ties).
     pub name: Option<String>,
+    /// Deadline of the upload's parse (ms, a positive integer); the server's default
+    /// timeout applies when absent. Past it the answer is 504.
+    #[param(value_type = Option<u64>, minimum = 1)]
+    pub timeout_ms: Option<String>,
 }
 
 /// Uploads a mesh file.
@@ -85,6 +89,8 @@ pub struct UploadParams {
             headers(("Location" = String, description = "`/v1/meshes/{id}`"))),
         (status = 400, description = "A malformed query parameter (`format`, `units`, `name`, or an unknown one)", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "The file exceeds `max_mesh_bytes`, `max_triangles` or `max_vertices`", body = Problem, content_type = "application/problem+json"),
+        (status = 429, description = "The compute pool is full (`max_queue`): retry after `Retry-After` seconds", body = Problem, content_type = "application/problem+json"),
+        (status = 504, description = "The deadline (`timeout_ms` or the server's default) passed before the mesh was parsed", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "The bytes are not a usable mesh (empty, wrong format, unparsable, degenerate)", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "The mesh store is unavailable", body = Problem, content_type = "application/problem+json"),
         (status = 500, description = "A bug", body = Problem, content_type = "application/problem+json"),
@@ -93,8 +99,10 @@ pub struct UploadParams {
 pub async fn upload_mesh(
     State(app): State<AppState>,
     Query(q): Query<UploadParams>,
+    headers: axum::http::HeaderMap,
     body: Body,
 ) -> Result<Response, Problem> {
+    let ctx = request_context(&headers, q.timeout_ms.as_deref())?;
     let meta = UploadMeta {
         name: q.name,
         format: q.format,
@@ -103,7 +111,7 @@ pub async fn upload_mesh(
     let mut chunks = body
         .into_data_stream()
         .map(|chunk| chunk.map_err(body_error));
-    let info = match app.service.upload_mesh(meta, &mut chunks).await {
+    let info = match app.service.upload_mesh(meta, &mut chunks, &ctx).await {
         Ok(info) => info,
         Err(e) => {
             // The service may stop reading early (too large, not a mesh, a bad query):

@@ -10,14 +10,16 @@ mod cache;
 mod compute;
 mod error;
 mod events;
+mod limits;
 mod store;
 mod types;
 mod upload;
 
 pub use cache::{mesh_weight, CacheStats, MeshCache};
-pub use compute::{ComputePool, ComputeStats};
+pub use compute::{ComputePool, ComputeStats, Ticket, OPS};
 pub use error::ServiceError;
 pub use events::EventQueue;
+pub use limits::{parse_grpc_timeout, RequestContext, RequestLimits};
 pub use store::{valid_id, LocalStore, MeshStore, StoreError};
 pub use types::{
     ItemError, ListMeshesRequest, MeshId, MeshInfo, MeshPage, PlanCall, PlanStreamEvent,
@@ -28,6 +30,7 @@ use crate::mesh::{LoadOptions, Mesh, MeshLimits};
 use futures::stream::{BoxStream, FuturesUnordered, StreamExt};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 /// Settings of the service layer.
 #[derive(Debug, Clone)]
@@ -38,11 +41,23 @@ pub struct ServiceConfig {
     pub cache_bytes: u64,
     /// Caps on uploaded meshes (bytes, triangles, vertices).
     pub mesh_limits: MeshLimits,
-    /// Largest number of grasps in one score request.
+    /// Caps on requests (samples, candidates, d_theta, grasps per batch, JSON size/depth).
+    pub limits: RequestLimits,
+    /// Deprecated spelling of `limits.max_grasps_per_request`, kept while `graspd serve`
+    /// still sets it: when it differs from its default (10 000) it wins.
     pub max_grasps_per_request: usize,
     /// Score jobs of one request in flight at once (its share of the pool).
     pub score_in_flight: usize,
+    /// Compute requests admitted beyond one per compute thread; past `compute threads +
+    /// max_queue` requests at once, more are refused with `Overloaded` (429 /
+    /// RESOURCE_EXHAUSTED).
+    pub max_queue: usize,
+    /// Deadline of a request that gives none (the earlier of the two applies).
+    pub default_timeout: Duration,
 }
+
+/// Default of the deprecated [`ServiceConfig::max_grasps_per_request`].
+const DEFAULT_MAX_GRASPS: usize = 10_000;
 
 impl Default for ServiceConfig {
     fn default() -> Self {
@@ -50,9 +65,24 @@ impl Default for ServiceConfig {
             compute_threads: 0,
             cache_bytes: 1 << 30,
             mesh_limits: MeshLimits::default(),
-            max_grasps_per_request: 10_000,
+            limits: RequestLimits::default(),
+            max_grasps_per_request: DEFAULT_MAX_GRASPS,
             score_in_flight: 8,
+            max_queue: 64,
+            default_timeout: Duration::from_secs(60),
         }
+    }
+}
+
+impl ServiceConfig {
+    /// The request limits in force (`limits`, with the deprecated
+    /// `max_grasps_per_request` when it was set).
+    pub fn effective_limits(&self) -> RequestLimits {
+        let mut l = self.limits;
+        if self.max_grasps_per_request != DEFAULT_MAX_GRASPS {
+            l.max_grasps_per_request = self.max_grasps_per_request;
+        }
+        l
     }
 }
 
@@ -64,6 +94,7 @@ pub struct Service {
 
 struct Inner {
     config: ServiceConfig,
+    limits: RequestLimits,
     store: Arc<dyn MeshStore>,
     cache: MeshCache,
     pool: ComputePool,
@@ -91,6 +122,7 @@ impl Service {
         let cache = MeshCache::new(config.cache_bytes);
         Ok(Self {
             inner: Arc::new(Inner {
+                limits: config.effective_limits(),
                 config,
                 store,
                 cache,
@@ -105,6 +137,37 @@ impl Service {
     /// The configuration.
     pub fn config(&self) -> &ServiceConfig {
         &self.inner.config
+    }
+
+    /// The request limits in force.
+    pub fn limits(&self) -> &RequestLimits {
+        &self.inner.limits
+    }
+
+    /// An admission ticket for a compute request, or `Overloaded` at once.
+    pub fn admit(&self) -> Result<Ticket, ServiceError> {
+        self.inner.pool.admit(self.inner.config.max_queue)
+    }
+
+    /// The deadline of a request: the earlier of its own and `default_timeout` from now.
+    pub fn deadline(&self, ctx: &RequestContext) -> tokio::time::Instant {
+        let default = tokio::time::Instant::now() + self.inner.config.default_timeout;
+        match ctx.deadline {
+            Some(d) => tokio::time::Instant::from_std(d).min(default),
+            None => default,
+        }
+    }
+
+    /// A `DeadlineExceeded` for a request started at `start`, counted.
+    pub(crate) fn deadline_exceeded(&self, start: Instant) -> ServiceError {
+        self.inner
+            .pool
+            .stats()
+            .deadline_exceeded_total
+            .fetch_add(1, Ordering::Relaxed);
+        ServiceError::DeadlineExceeded {
+            elapsed: start.elapsed(),
+        }
     }
 
     /// The store.
@@ -233,8 +296,18 @@ impl Service {
         }
     }
 
-    /// The parsed mesh for `id`, from the cache or parsed once from the store.
-    pub async fn mesh(&self, id: &str) -> Result<Arc<Mesh>, ServiceError> {
+    /// The parsed mesh for `id`, from the cache or parsed once from the store, by the
+    /// request's deadline. (The caller holds the request's admission ticket.)
+    pub async fn mesh(&self, id: &str, ctx: &RequestContext) -> Result<Arc<Mesh>, ServiceError> {
+        let start = Instant::now();
+        let deadline = self.deadline(ctx);
+        match tokio::time::timeout_at(deadline, self.load_mesh(id)).await {
+            Ok(r) => r,
+            Err(_) => Err(self.deadline_exceeded(start)),
+        }
+    }
+
+    async fn load_mesh(&self, id: &str) -> Result<Arc<Mesh>, ServiceError> {
         let info = self.get_mesh(id).await?;
         let this = self.clone();
         let load =
@@ -255,7 +328,7 @@ impl Service {
                 let mesh = this
                     .inner
                     .pool
-                    .run(move || Mesh::load_bytes(&bytes, &opts))
+                    .run("parse", move || Mesh::load_bytes(&bytes, &opts))
                     .await??;
                 Ok::<_, ServiceError>(Arc::new(mesh))
             };
@@ -266,45 +339,60 @@ impl Service {
             .map_err(|e| (*e).clone())
     }
 
-    /// `ScoreGrasps`: validates the request, then scores each grasp on the compute pool and
-    /// streams each result as it is done (not in request order; each carries its index).
-    /// At most `score_in_flight` grasps of one request run at once, and no more are started
-    /// while the client has not read the finished ones; dropping the stream stops it.
+    /// `ScoreGrasps`: checks the limits, validates the request, takes an admission ticket,
+    /// then scores each grasp on the compute pool and streams each result as it is done
+    /// (not in request order; each carries its index). At most `score_in_flight` grasps of
+    /// one request run at once, and no more are started while the client has not read the
+    /// finished ones; dropping the stream stops it. At the deadline no more grasps are
+    /// started and the stream ends with `Err(DeadlineExceeded)`.
     pub async fn score(
         &self,
         req: ScoreRequest,
-    ) -> Result<BoxStream<'static, ScoreItem>, ServiceError> {
+        ctx: &RequestContext,
+    ) -> Result<BoxStream<'static, Result<ScoreItem, ServiceError>>, ServiceError> {
+        let start = Instant::now();
+        let deadline = self.deadline(ctx);
+        let limits = self.limits();
+        limits.check_grasps(req.grasps.len())?;
+        limits.check_score_settings("settings", &req.settings)?;
         req.settings.validate()?;
-        let max = self.inner.config.max_grasps_per_request;
         if req.grasps.is_empty() {
             return Err(ServiceError::invalid("grasps", "give at least one grasp"));
         }
-        if req.grasps.len() > max {
-            return Err(ServiceError::TooLarge {
-                limit: "max_grasps_per_request".into(),
-                value: req.grasps.len() as u64,
-                max: max as u64,
-            });
-        }
-        let mesh = self.mesh(&req.mesh_id).await?;
+        let ticket = self.admit()?;
+        let mesh = self.mesh(&req.mesh_id, ctx).await?;
         let settings = Arc::new(req.settings);
         let pool = self.inner.pool.clone();
         let in_flight = self.inner.config.score_in_flight.max(1);
-        let (tx, rx) = tokio::sync::mpsc::channel::<ScoreItem>(in_flight);
+        let (tx, rx) = tokio::sync::mpsc::channel::<Result<ScoreItem, ServiceError>>(in_flight);
+        let this = self.clone();
         tokio::spawn(async move {
             let mut grasps = req.grasps.into_iter().enumerate();
             let mut running = FuturesUnordered::new();
+            let timer = tokio::time::sleep_until(deadline);
+            tokio::pin!(timer);
             loop {
                 while running.len() < in_flight && !tx.is_closed() {
                     let Some((i, spec)) = grasps.next() else {
                         break;
                     };
                     let (mesh, settings) = (mesh.clone(), settings.clone());
-                    let job =
-                        pool.run(move || crate::score::score_spec(&mesh, &spec, i, &settings));
+                    let job = pool.run("score", move || {
+                        crate::score::score_spec(&mesh, &spec, i, &settings)
+                    });
                     running.push(async move { (i, job.await) });
                 }
-                let Some((index, out)) = running.next().await else {
+                let next = tokio::select! {
+                    n = running.next() => Some(n),
+                    () = &mut timer => None,
+                };
+                let Some(next) = next else {
+                    // Dropping the jobs not started yet skips them.
+                    drop(running);
+                    let _ = tx.send(Err(this.deadline_exceeded(start))).await;
+                    break;
+                };
+                let Some((index, out)) = next else {
                     break;
                 };
                 let item = match out {
@@ -332,30 +420,45 @@ impl Service {
                         }),
                     },
                 };
-                if tx.send(item).await.is_err() {
+                if tx.send(Ok(item)).await.is_err() {
                     break;
                 }
             }
         });
-        Ok(tokio_stream::wrappers::ReceiverStream::new(rx).boxed())
+        // The stream holds the ticket: it is released when the stream ends or is dropped.
+        let stream = futures::stream::unfold((rx, ticket), |(mut rx, ticket)| async move {
+            let item = rx.recv().await?;
+            Some((item, (rx, ticket)))
+        });
+        Ok(stream.boxed())
     }
 
-    /// `PlanGrasps`: validates the request, runs the planner on the compute pool and streams
-    /// its events: progress (coalesced), each grasp as soon as it is final, then a summary.
-    /// Dropping the stream sets the planner's cancel flag.
+    /// `PlanGrasps`: checks the limits, validates the request, takes an admission ticket,
+    /// runs the planner on the compute pool and streams its events: progress (coalesced),
+    /// each grasp as soon as it is final, then a summary. Dropping the stream sets the
+    /// planner's cancel flag; so does the deadline, after which the stream ends with
+    /// `Err(DeadlineExceeded)`.
     pub async fn plan(
         &self,
         call: PlanCall,
-    ) -> Result<BoxStream<'static, PlanStreamEvent>, ServiceError> {
+        ctx: &RequestContext,
+    ) -> Result<BoxStream<'static, Result<PlanStreamEvent, ServiceError>>, ServiceError> {
+        let start = Instant::now();
+        let deadline = self.deadline(ctx);
+        self.limits().check_plan(&call.request)?;
         call.request.validate()?;
-        let mesh = self.mesh(&call.mesh_id).await?;
+        let ticket = self.admit()?;
+        let mesh = self.mesh(&call.mesh_id, ctx).await?;
         let queue = Arc::new(EventQueue::default());
         let cancel = Arc::new(AtomicBool::new(false));
         let (q, c) = (queue.clone(), cancel.clone());
         let req = call.request;
         let pool = self.inner.pool.clone();
         let job = async move {
-            pool.run(move || {
+            pool.run("plan", move || {
+                if c.load(Ordering::Relaxed) {
+                    return;
+                }
                 let on_event = |e: &crate::planner::PlanEvent| {
                     q.push(match e {
                         crate::planner::PlanEvent::Progress { phase, done, total } => {
@@ -379,14 +482,38 @@ impl Service {
                     }))),
                     Err(e) => {
                         tracing::error!(error = %e, "plan failed after validation");
-                        q.close();
+                        q.fail(ServiceError::internal(format!(
+                            "the plan failed after validation: {e}"
+                        )));
                     }
                 }
             })
             .await
         };
-        tokio::spawn(job);
-        let guard = CancelOnDrop(cancel);
+        let (q, c, this) = (queue.clone(), cancel.clone(), self.clone());
+        tokio::spawn(async move {
+            tokio::select! {
+                out = job => {
+                    if let Err(e) = out {
+                        q.fail(e);
+                    }
+                }
+                () = tokio::time::sleep_until(deadline) => {
+                    // A job not started yet is skipped (its future is dropped here); a
+                    // running one stops at its next check of the cancel flag.
+                    c.store(true, Ordering::Relaxed);
+                    if !q.fail(ServiceError::DeadlineExceeded { elapsed: start.elapsed() }) {
+                        return;
+                    }
+                    this.inner
+                        .pool
+                        .stats()
+                        .deadline_exceeded_total
+                        .fetch_add(1, Ordering::Relaxed);
+                }
+            }
+        });
+        let guard = (CancelOnDrop(cancel), ticket);
         let stream = futures::stream::unfold((queue, guard), |(queue, guard)| async move {
             let e = queue.next().await?;
             Some((e, (queue, guard)))

@@ -4,7 +4,7 @@
 //! its report, then commit to the store and warm the cache.
 
 use super::types::{parse_format, MeshInfo, UploadMeta};
-use super::{Service, ServiceError};
+use super::{RequestContext, Service, ServiceError};
 use crate::mesh::{LoadOptions, Mesh, MeshFormat, Units};
 use bytes::Bytes;
 use futures::{Stream, StreamExt};
@@ -45,11 +45,20 @@ fn now_ms() -> u64 {
 impl Service {
     /// `UploadMesh`: stores the mesh in `body` and returns its metadata. Idempotent: the same
     /// bytes with the same options return the existing mesh. Nothing is stored unless the
-    /// mesh parses; the store is never left with a partial mesh.
-    pub async fn upload_mesh<S>(&self, meta: UploadMeta, body: S) -> Result<MeshInfo, ServiceError>
+    /// mesh parses; the store is never left with a partial mesh. The parse takes an
+    /// admission ticket (`Overloaded` when the pool is full) and must finish by the
+    /// request's deadline (`DeadlineExceeded`).
+    pub async fn upload_mesh<S>(
+        &self,
+        meta: UploadMeta,
+        body: S,
+        ctx: &RequestContext,
+    ) -> Result<MeshInfo, ServiceError>
     where
         S: Stream<Item = Result<Bytes, ServiceError>> + Send,
     {
+        let start = std::time::Instant::now();
+        let deadline = self.deadline(ctx);
         let explicit = match meta.format.as_deref() {
             Some(f) => parse_format(f).map_err(|m| ServiceError::invalid("format", m))?,
             None => None,
@@ -140,10 +149,15 @@ impl Service {
             name: meta.name.clone(),
         };
         let size_bytes = bytes.len() as u64;
-        let mesh = self
+        let _ticket = self.admit()?;
+        let parse = self
             .pool()
-            .run(move || Mesh::load_bytes(&bytes, &opts))
-            .await??;
+            .run("parse", move || Mesh::load_bytes(&bytes, &opts));
+        // Past the deadline the parse future is dropped: a parse still queued is skipped.
+        let mesh = match tokio::time::timeout_at(deadline, parse).await {
+            Ok(r) => r??,
+            Err(_) => return Err(self.deadline_exceeded(start)),
+        };
         let info = MeshInfo {
             id: id.clone(),
             name: meta.name.unwrap_or_default(),
@@ -165,8 +179,9 @@ impl Service {
         &self,
         meta: UploadMeta,
         bytes: Vec<u8>,
+        ctx: &RequestContext,
     ) -> Result<MeshInfo, ServiceError> {
-        self.upload_mesh(meta, futures::stream::iter([Ok(Bytes::from(bytes))]))
+        self.upload_mesh(meta, futures::stream::iter([Ok(Bytes::from(bytes))]), ctx)
             .await
     }
 }

@@ -1,0 +1,187 @@
+//! Request limits and the per-request context (deadline, request id), checked by the
+//! service before any compute so that both transports enforce them the same way.
+
+use super::error::ServiceError;
+use std::time::{Duration, Instant};
+
+/// Caps on what one request may ask for. Each violation is answered before any compute
+/// with [`ServiceError::TooLarge`] naming the limit (the field name here, which is also the
+/// name of the `graspd serve` flag) and the value, or [`ServiceError::InvalidArgument`]
+/// for a too-fine `d_theta`. The mesh caps (`max_mesh_bytes`, `max_triangles`) are in
+/// [`crate::mesh::MeshLimits`] (`ServiceConfig::mesh_limits`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RequestLimits {
+    /// Monte Carlo samples of robust force closure (`settings.samples`, `score.samples`).
+    pub max_samples: usize,
+    /// Candidates of one plan.
+    pub max_candidates: usize,
+    /// Finest approach ring step (rad): `d_theta` of a plan, `approach_d_theta` of scores.
+    pub min_d_theta: f64,
+    /// Grasps in one score request.
+    pub max_grasps_per_request: usize,
+    /// Largest JSON request body of the REST adapter (bytes).
+    pub max_json_bytes: usize,
+    /// Deepest nesting of arrays and objects in a REST JSON body. (gRPC messages are
+    /// bounded by prost's decoding recursion limit, 100 nested messages, already.)
+    pub max_json_depth: usize,
+}
+
+impl Default for RequestLimits {
+    fn default() -> Self {
+        Self {
+            max_samples: crate::score::MAX_SAMPLES,
+            // The planner's own caps (`planner::request::MAX_CANDIDATES`, `MIN_D_THETA`).
+            max_candidates: 100_000,
+            min_d_theta: 1e-4,
+            max_grasps_per_request: 10_000,
+            max_json_bytes: 32 << 20,
+            max_json_depth: 64,
+        }
+    }
+}
+
+fn too_large(limit: &str, value: usize, max: usize) -> ServiceError {
+    ServiceError::TooLarge {
+        limit: limit.into(),
+        value: value as u64,
+        max: max as u64,
+    }
+}
+
+impl RequestLimits {
+    /// Checks the Monte Carlo sample count (`field` for the error message's context).
+    pub(crate) fn check_samples(&self, samples: usize) -> Result<(), ServiceError> {
+        if samples > self.max_samples {
+            return Err(too_large("max_samples", samples, self.max_samples));
+        }
+        Ok(())
+    }
+
+    /// Checks an approach step.
+    pub(crate) fn check_d_theta(&self, field: &str, d_theta: f64) -> Result<(), ServiceError> {
+        // NaN and other malformed values are left to the request's own validation.
+        if d_theta < self.min_d_theta {
+            return Err(ServiceError::invalid(
+                field,
+                format!(
+                    "{d_theta} rad is finer than the limit min_d_theta = {} rad",
+                    self.min_d_theta
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Checks score settings.
+    pub(crate) fn check_score_settings(
+        &self,
+        prefix: &str,
+        s: &crate::score::ScoreSettings,
+    ) -> Result<(), ServiceError> {
+        self.check_samples(s.samples)?;
+        self.check_d_theta(&format!("{prefix}.approach_d_theta"), s.approach_d_theta)
+    }
+
+    /// Checks a plan request.
+    pub(crate) fn check_plan(&self, r: &crate::planner::PlanRequest) -> Result<(), ServiceError> {
+        if r.candidates > self.max_candidates {
+            return Err(too_large(
+                "max_candidates",
+                r.candidates,
+                self.max_candidates,
+            ));
+        }
+        self.check_d_theta("d_theta", r.d_theta)?;
+        self.check_score_settings("score", &r.score)
+    }
+
+    /// Checks the size of a score batch.
+    pub(crate) fn check_grasps(&self, n: usize) -> Result<(), ServiceError> {
+        if n > self.max_grasps_per_request {
+            return Err(too_large(
+                "max_grasps_per_request",
+                n,
+                self.max_grasps_per_request,
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What a transport knows about one request: its deadline (from gRPC's `grpc-timeout` or
+/// REST's `?timeout_ms=`) and an id for the logs. The default has no deadline (the
+/// service's `default_timeout` applies).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct RequestContext {
+    /// When the client stops waiting.
+    pub deadline: Option<Instant>,
+    /// The request's id (for logs; may be empty).
+    pub request_id: String,
+}
+
+impl RequestContext {
+    /// A context whose deadline is `timeout` from now.
+    pub fn with_timeout(timeout: Duration) -> Self {
+        Self {
+            deadline: Instant::now().checked_add(timeout),
+            request_id: String::new(),
+        }
+    }
+}
+
+/// Parses a `grpc-timeout` header value: at most 8 digits and a unit, `H` (hours), `M`
+/// (minutes), `S`, `m` (ms), `u` (µs) or `n` (ns).
+pub fn parse_grpc_timeout(v: &str) -> Option<Duration> {
+    if v.len() < 2 || v.len() > 9 || !v.is_ascii() {
+        return None;
+    }
+    let (digits, unit) = v.split_at(v.len() - 1);
+    if !digits.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    let n: u64 = digits.parse().ok()?;
+    Some(match unit {
+        "H" => Duration::from_secs(n * 3600),
+        "M" => Duration::from_secs(n * 60),
+        "S" => Duration::from_secs(n),
+        "m" => Duration::from_millis(n),
+        "u" => Duration::from_micros(n),
+        "n" => Duration::from_nanos(n),
+        _ => return None,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grpc_timeouts() {
+        assert_eq!(parse_grpc_timeout("200m"), Some(Duration::from_millis(200)));
+        assert_eq!(parse_grpc_timeout("1H"), Some(Duration::from_secs(3600)));
+        assert_eq!(parse_grpc_timeout("2M"), Some(Duration::from_secs(120)));
+        assert_eq!(parse_grpc_timeout("3S"), Some(Duration::from_secs(3)));
+        assert_eq!(parse_grpc_timeout("5u"), Some(Duration::from_micros(5)));
+        assert_eq!(parse_grpc_timeout("7n"), Some(Duration::from_nanos(7)));
+        assert_eq!(
+            parse_grpc_timeout("99999999S"),
+            Some(Duration::from_secs(99_999_999))
+        );
+        assert_eq!(parse_grpc_timeout("123456789S"), None);
+        assert_eq!(parse_grpc_timeout("m"), None);
+        assert_eq!(parse_grpc_timeout("10x"), None);
+        assert_eq!(parse_grpc_timeout("-1S"), None);
+    }
+
+    #[test]
+    fn limits_name_themselves() {
+        let l = RequestLimits::default();
+        let e = l.check_samples(l.max_samples + 1).unwrap_err();
+        assert!(e.to_string().contains("max_samples"), "{e}");
+        let e = l.check_d_theta("d_theta", 1e-6).unwrap_err();
+        assert!(e.to_string().contains("min_d_theta"), "{e}");
+        assert!(l.check_d_theta("d_theta", f64::NAN).is_ok());
+        let e = l.check_grasps(l.max_grasps_per_request + 1).unwrap_err();
+        assert!(e.to_string().contains("max_grasps_per_request"), "{e}");
+    }
+}
