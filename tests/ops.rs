@@ -207,6 +207,11 @@ async fn metrics_count_requests_by_route_template() {
         "graspd_meshes_stored",
         "graspd_cache_hits_total",
         "graspd_compute_jobs_in_flight",
+        "graspd_compute_queued",
+        "graspd_compute_running",
+        "graspd_compute_rejected_total",
+        "graspd_deadline_exceeded_total",
+        r#"graspd_compute_op_seconds_total{op="score"}"#,
         "graspd_ready",
     ] {
         assert!(after.iter().any(|(s, _)| s == name), "{name} missing");

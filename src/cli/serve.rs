@@ -3,7 +3,7 @@
 use graspd::mesh::MeshLimits;
 use graspd::middleware::tls::TlsFiles;
 use graspd::server::{start_with, OpsConfig, ServerConfig};
-use graspd::service::ServiceConfig;
+use graspd::service::{RequestLimits, ServiceConfig};
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -50,6 +50,29 @@ pub struct Args {
     /// Largest number of grasps in one score request.
     #[arg(long, env = "GRASPD_MAX_GRASPS", default_value_t = 10_000)]
     pub max_grasps: usize,
+    /// Largest Monte Carlo sample count of robust force closure in one request.
+    #[arg(long, env = "GRASPD_MAX_SAMPLES", default_value_t = graspd::score::MAX_SAMPLES)]
+    pub max_samples: usize,
+    /// Largest number of candidates of one plan.
+    #[arg(long, env = "GRASPD_MAX_CANDIDATES", default_value_t = 100_000)]
+    pub max_candidates: usize,
+    /// Finest approach ring step accepted (rad).
+    #[arg(long, env = "GRASPD_MIN_D_THETA", default_value_t = 1e-4)]
+    pub min_d_theta: f64,
+    /// Largest REST JSON request body, in bytes (suffixes K, M, G).
+    #[arg(long, env = "GRASPD_MAX_JSON_BYTES", default_value = "32M", value_parser = parse_bytes)]
+    pub max_json_bytes: u64,
+    /// Deepest nesting of arrays and objects in a REST JSON body.
+    #[arg(long, env = "GRASPD_MAX_JSON_DEPTH", default_value_t = 64)]
+    pub max_json_depth: usize,
+    /// Compute requests that may wait beyond one per compute thread; more are refused at once
+    /// (429 / RESOURCE_EXHAUSTED).
+    #[arg(long, env = "GRASPD_MAX_QUEUE", default_value_t = 64)]
+    pub max_queue: usize,
+    /// Deadline of a request that sets none (gRPC `grpc-timeout` or the REST `timeout_ms`
+    /// can only shorten it): `60s`, `500ms`, `2m`, or seconds.
+    #[arg(long, env = "GRASPD_DEFAULT_TIMEOUT", default_value = "60s", value_parser = parse_duration)]
+    pub default_timeout: Duration,
     /// Tokio worker threads for I/O (0: 2).
     #[arg(long, env = "GRASPD_IO_THREADS", default_value_t = 0)]
     pub io_threads: usize,
@@ -178,7 +201,16 @@ pub fn run(a: Args) -> Result<(), String> {
                 max_triangles: a.max_triangles,
                 max_vertices: a.max_triangles.saturating_mul(3),
             },
-            max_grasps_per_request: a.max_grasps,
+            limits: RequestLimits {
+                max_samples: a.max_samples,
+                max_candidates: a.max_candidates,
+                min_d_theta: a.min_d_theta,
+                max_grasps_per_request: a.max_grasps,
+                max_json_bytes: usize::try_from(a.max_json_bytes).unwrap_or(usize::MAX),
+                max_json_depth: a.max_json_depth,
+            },
+            max_queue: a.max_queue,
+            default_timeout: a.default_timeout,
             ..ServiceConfig::default()
         },
     };

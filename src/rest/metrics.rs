@@ -121,6 +121,18 @@ pub struct Snapshot {
     pub jobs_panicked: u64,
     /// Compute time of finished jobs (s).
     pub busy_seconds: f64,
+    /// Requests holding a compute admission ticket.
+    pub admitted: u64,
+    /// Compute jobs submitted and not started.
+    pub queued: u64,
+    /// Compute jobs executing.
+    pub running: u64,
+    /// Requests refused because the compute queue was full.
+    pub rejected: u64,
+    /// Requests that ended with a deadline exceeded.
+    pub deadline_exceeded: u64,
+    /// Compute time of finished jobs by operation (s).
+    pub busy_seconds_by_op: Vec<(&'static str, f64)>,
     /// Compute threads.
     pub threads: u64,
     /// Readiness.
@@ -151,6 +163,12 @@ impl Snapshot {
             jobs_done: pool.jobs_done.load(Ordering::Relaxed),
             jobs_panicked: pool.jobs_panicked.load(Ordering::Relaxed),
             busy_seconds: pool.busy_us.load(Ordering::Relaxed) as f64 * 1e-6,
+            admitted: pool.admitted.load(Ordering::Relaxed),
+            queued: pool.queued.load(Ordering::Relaxed),
+            running: pool.running.load(Ordering::Relaxed),
+            rejected: pool.rejected_total.load(Ordering::Relaxed),
+            deadline_exceeded: pool.deadline_exceeded_total.load(Ordering::Relaxed),
+            busy_seconds_by_op: pool.busy_seconds_by_op(),
             threads: service.pool().threads() as u64,
             ready: service.is_ready(),
         }
@@ -256,6 +274,48 @@ impl Collector for Snapshot {
         )?;
         gauge(
             e,
+            "graspd_compute_admitted",
+            "Requests holding a compute admission ticket (at most threads + max_queue)",
+            int(self.admitted),
+        )?;
+        gauge(
+            e,
+            "graspd_compute_queued",
+            "Compute jobs submitted and not started yet",
+            int(self.queued),
+        )?;
+        gauge(
+            e,
+            "graspd_compute_running",
+            "Compute jobs executing now",
+            int(self.running),
+        )?;
+        counter(
+            e,
+            "graspd_compute_rejected",
+            "Requests refused because the compute queue was full (429 / RESOURCE_EXHAUSTED)",
+            self.rejected,
+        )?;
+        counter(
+            e,
+            "graspd_deadline_exceeded",
+            "Requests that ended with a deadline exceeded (504 / DEADLINE_EXCEEDED)",
+            self.deadline_exceeded,
+        )?;
+        {
+            let c = ConstCounter::new(0.0);
+            let mut family = e.encode_descriptor(
+                "graspd_compute_op_seconds",
+                "Compute time of finished jobs by operation (s)",
+                None,
+                c.metric_type(),
+            )?;
+            for (op, secs) in &self.busy_seconds_by_op {
+                ConstCounter::new(*secs).encode(family.encode_family(&[("op", *op)])?)?;
+            }
+        }
+        gauge(
+            e,
             "graspd_compute_threads",
             "Threads of the compute pool",
             int(self.threads),
@@ -286,6 +346,12 @@ mod tests {
             jobs_done: 17,
             jobs_panicked: 0,
             busy_seconds: 0.25,
+            admitted: 1,
+            queued: 0,
+            running: 1,
+            rejected: 4,
+            deadline_exceeded: 3,
+            busy_seconds_by_op: vec![("score", 0.125), ("plan", 0.0), ("parse", 0.125)],
             threads: 2,
             ready: true,
         }
@@ -318,6 +384,11 @@ mod tests {
             "graspd_compute_jobs_total 17",
             "graspd_compute_busy_seconds_total 0.25",
             "graspd_compute_threads 2",
+            "graspd_compute_admitted 1",
+            "graspd_compute_running 1",
+            "graspd_compute_rejected_total 4",
+            "graspd_deadline_exceeded_total 3",
+            "graspd_compute_op_seconds_total{op=\"score\"} 0.125",
             "graspd_ready 1",
             "# TYPE graspd_cache_hits_total counter",
             "# TYPE graspd_ready gauge",
