@@ -43,9 +43,6 @@ pub struct ServiceConfig {
     pub mesh_limits: MeshLimits,
     /// Caps on requests (samples, candidates, d_theta, grasps per batch, JSON size/depth).
     pub limits: RequestLimits,
-    /// Deprecated spelling of `limits.max_grasps_per_request`, kept while `graspd serve`
-    /// still sets it: when it differs from its default (10 000) it wins.
-    pub max_grasps_per_request: usize,
     /// Score jobs of one request in flight at once (its share of the pool).
     pub score_in_flight: usize,
     /// Compute requests admitted beyond one per compute thread; past `compute threads +
@@ -56,9 +53,6 @@ pub struct ServiceConfig {
     pub default_timeout: Duration,
 }
 
-/// Default of the deprecated [`ServiceConfig::max_grasps_per_request`].
-const DEFAULT_MAX_GRASPS: usize = 10_000;
-
 impl Default for ServiceConfig {
     fn default() -> Self {
         Self {
@@ -66,23 +60,10 @@ impl Default for ServiceConfig {
             cache_bytes: 1 << 30,
             mesh_limits: MeshLimits::default(),
             limits: RequestLimits::default(),
-            max_grasps_per_request: DEFAULT_MAX_GRASPS,
             score_in_flight: 8,
             max_queue: 64,
             default_timeout: Duration::from_secs(60),
         }
-    }
-}
-
-impl ServiceConfig {
-    /// The request limits in force (`limits`, with the deprecated
-    /// `max_grasps_per_request` when it was set).
-    pub fn effective_limits(&self) -> RequestLimits {
-        let mut l = self.limits;
-        if self.max_grasps_per_request != DEFAULT_MAX_GRASPS {
-            l.max_grasps_per_request = self.max_grasps_per_request;
-        }
-        l
     }
 }
 
@@ -122,7 +103,7 @@ impl Service {
         let cache = MeshCache::new(config.cache_bytes);
         Ok(Self {
             inner: Arc::new(Inner {
-                limits: config.effective_limits(),
+                limits: config.limits,
                 config,
                 store,
                 cache,
