@@ -20,12 +20,12 @@
 
 use criterion::measurement::WallTime;
 use criterion::{criterion_group, criterion_main, BenchmarkGroup, Criterion, SamplingMode};
-use graspd::forces::ForceProblem;
-use graspd::friction_cone::FrictionCone;
-use graspd::grasp::{close_fingers, Grasp, GraspSpec, NormalsFrom};
-use graspd::grasp_map::GraspMap;
-use graspd::mesh::{LoadOptions, Mesh};
-use graspd::metrics::{
+use graspd_core::grasp::{close_fingers, Grasp, GraspSpec, NormalsFrom};
+use graspd_core::mechanics::forces::ForceProblem;
+use graspd_core::mechanics::friction_cone::FrictionCone;
+use graspd_core::mechanics::grasp_map::GraspMap;
+use graspd_core::mesh::{LoadOptions, Mesh};
+use graspd_core::metrics::{
     ferrari_canny_exact, ferrari_canny_sampled, gravity_resistance, robust_force_closure,
     RobustMode, RobustParams,
 };

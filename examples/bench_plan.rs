@@ -3,7 +3,7 @@
 //! closure N = 1000, sigma 5 mm, d_theta 0.001 rad, antipodal sampler, adaptive Monte Carlo,
 //! top 5), on the reference pawn and nozzle:
 //!
-//! - the whole plan (`graspd::planner::plan`), median of `--reps` runs, and one run with
+//! - the whole plan (`graspd_core::planner::plan`), median of `--reps` runs, and one run with
 //!   `adaptive: false` (every candidate gets the full 1000 samples); the planned grasps'
 //!   robust force closure (`metrics.robust_force_closure`, with its 95 % interval), and a
 //!   check that the adaptive run's top-K scores lie within the full-sample run's intervals;
@@ -32,16 +32,16 @@
 #[path = "common/bench.rs"]
 mod bench;
 use bench::{median, read_grasps, summary, Timer};
-use graspd::approach::{check_pose, search_approach, ApproachParams};
-use graspd::contact::Contact;
-use graspd::grasp::{pose_from_matrix, tip_pose_from_contacts, Grasp, GraspSpec, NormalsFrom};
-use graspd::gripper::{CollisionChecker, Gripper, SupportPlane};
-use graspd::mesh::{LoadOptions, Mesh, RepairOptions};
-use graspd::metrics::{line_test, robust_force_closure, RobustParams};
-use graspd::planner::{
+use graspd_core::grasp::{pose_from_matrix, tip_pose_from_contacts, Grasp, GraspSpec, NormalsFrom};
+use graspd_core::gripper::approach::{check_pose, search_approach, ApproachParams};
+use graspd_core::gripper::{CollisionChecker, Gripper, SupportPlane};
+use graspd_core::mechanics::contact::Contact;
+use graspd_core::mesh::{LoadOptions, Mesh, RepairOptions};
+use graspd_core::metrics::{line_test, robust_force_closure, RobustParams};
+use graspd_core::planner::{
     plan, sample_candidates, PlanEvent, PlanRequest, PlanResult, SamplerKind, SamplerParams,
 };
-use graspd::shapes;
+use graspd_core::shapes;
 use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
 use serde_json::{json, Value};

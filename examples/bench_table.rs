@@ -16,13 +16,13 @@
 #[path = "common/bench.rs"]
 mod bench;
 use bench::{read_grasps, Timer};
-use graspd::contact::Contact;
-use graspd::forces::ForceProblem;
-use graspd::friction_cone::FrictionCone;
-use graspd::grasp::{Grasp, GraspSpec};
-use graspd::grasp_map::GraspMap;
-use graspd::mesh::{LoadOptions, Mesh};
-use graspd::metrics::{
+use graspd_core::grasp::{Grasp, GraspSpec};
+use graspd_core::mechanics::contact::Contact;
+use graspd_core::mechanics::forces::ForceProblem;
+use graspd_core::mechanics::friction_cone::FrictionCone;
+use graspd_core::mechanics::grasp_map::GraspMap;
+use graspd_core::mesh::{LoadOptions, Mesh};
+use graspd_core::metrics::{
     ferrari_canny_exact, ferrari_canny_sampled, gravity_resistance, line_test,
     robust_force_closure, RobustMode, RobustParams,
 };

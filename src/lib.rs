@@ -1,27 +1,13 @@
-//! graspd: grasp planning for parallel-jaw grippers.
+//! graspd: the grasp-planning service over [`graspd_core`].
 //!
-//! A synchronous library: meshes, contacts and grasp maps, friction cones, the min-norm
-//! contact-force problem, grasp quality metrics and the planner. Units are SI throughout
-//! (metres, kilograms, seconds, newtons, radians).
+//! `graspd serve` is one tokio process with two listeners, gRPC ([`grpc`]) and REST
+//! ([`rest`]), over one service layer ([`service`]): the durable mesh store, the parsed-mesh
+//! cache, the compute pool, request limits and deadlines. [`middleware`] is the tower layer
+//! both transports share; [`server`] assembles them. The mechanics, metrics and planner are
+//! in [`graspd_core`], which depends on none of this.
 
-pub mod approach;
-pub mod contact;
-pub mod export;
-pub mod forces;
-pub mod friction_cone;
-pub mod grasp;
-pub mod grasp_map;
-pub mod gripper;
 pub mod grpc;
-mod json;
-pub mod mesh;
-pub mod metrics;
 pub mod middleware;
-pub mod planner;
 pub mod rest;
-pub mod schema;
-pub mod score;
 pub mod server;
 pub mod service;
-pub mod shapes;
-pub mod wrench;

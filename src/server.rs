@@ -125,12 +125,9 @@ pub async fn preload(service: &Service, dir: &std::path::Path) -> Result<usize, 
         .map_err(|e| ServerError::Serve(format!("cannot read {}: {e}", dir.display())))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
-            p.extension().and_then(|e| e.to_str()).is_some_and(|e| {
-                matches!(
-                    e.to_ascii_lowercase().as_str(),
-                    "obj" | "stl" | "ply" | "off"
-                )
-            })
+            p.extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| e.parse::<graspd_core::mesh::MeshFormat>().is_ok())
         })
         .collect();
     paths.sort();
@@ -206,6 +203,10 @@ pub async fn start_with(
         metrics: RequestMetrics::register(metrics.registry_mut()),
         keys: ApiKeys::new(&ops_config.api_keys),
         drain: Default::default(),
+        errors: crate::middleware::ErrorRenderers {
+            http: crate::rest::problem::render,
+            grpc: crate::grpc::status::render,
+        },
     };
     if ops.keys.enabled() {
         tracing::info!(keys = ops_config.api_keys.len(), "API keys required");

@@ -2,9 +2,9 @@
 //! counted by a global allocator: the cache budget (`--cache-bytes`) bounds memory only if the
 //! weight is close to the truth. One test in this binary, so no other test allocates meanwhile.
 
-use graspd::mesh::{LoadOptions, Mesh, RawMesh};
 use graspd::service::mesh_weight;
-use graspd::shapes;
+use graspd_core::mesh::{LoadOptions, Mesh, RawMesh};
+use graspd_core::shapes;
 use nalgebra::Vector3;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicIsize, Ordering};
@@ -36,7 +36,7 @@ static ALLOCATOR: Counting = Counting;
 
 fn stl(raw: &RawMesh) -> Vec<u8> {
     let mut out = Vec::new();
-    graspd::mesh::write_stl_binary(raw, &mut out).unwrap();
+    graspd_core::mesh::write_stl_binary(raw, &mut out).unwrap();
     out
 }
 

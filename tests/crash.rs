@@ -5,8 +5,8 @@
 mod common;
 
 use common::process::ServerProcess;
-use graspd::mesh::write_obj;
-use graspd::shapes;
+use graspd_core::mesh::write_obj;
+use graspd_core::shapes;
 use nalgebra::Vector3;
 use std::collections::BTreeSet;
 use std::time::Duration;

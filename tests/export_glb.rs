@@ -1,9 +1,9 @@
-//! Round-trip tests of `graspd::export::write_glb` through the `gltf` crate.
+//! Round-trip tests of `graspd_core::export::write_glb` through the `gltf` crate.
 
 use std::collections::{HashMap, HashSet};
 use std::io::ErrorKind;
 
-use graspd::export::{write_glb, SceneBox, SceneGroup, SceneMesh, ScenePoint};
+use graspd_core::export::{write_glb, SceneBox, SceneGroup, SceneMesh, ScenePoint};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 const GREY: [f32; 4] = [0.7, 0.7, 0.7, 1.0];

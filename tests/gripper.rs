@@ -3,11 +3,11 @@
 
 mod common;
 use common::inside_by_parity;
-use graspd::gripper::{
+use graspd_core::gripper::{
     Collision, CollisionChecker, Gripper, GripperBox, GripperError, Obstacle, Part, SupportPlane,
 };
-use graspd::mesh::{Mesh, RepairOptions};
-use graspd::shapes;
+use graspd_core::mesh::{Mesh, RepairOptions};
+use graspd_core::shapes;
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::query::intersection_test;
 use parry3d_f64::shape::Cuboid;

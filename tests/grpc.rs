@@ -511,15 +511,15 @@ async fn score_grasps_on_the_box() {
 
     // The same grasps scored directly by the core on the same file.
     let bytes = std::fs::read(meshes_dir().join("box.stl")).unwrap();
-    let opts = graspd::mesh::LoadOptions {
+    let opts = graspd_core::mesh::LoadOptions {
         name: Some("box.stl".into()),
         ..Default::default()
     };
-    let mesh = graspd::mesh::Mesh::load_bytes(&bytes, &opts).unwrap();
-    let core = graspd::score::ScoreSettings {
+    let mesh = graspd_core::mesh::Mesh::load_bytes(&bytes, &opts).unwrap();
+    let core = graspd_core::score::ScoreSettings {
         metrics: vec![
-            graspd::score::Metric::ForceClosure,
-            graspd::score::Metric::GravityResistance,
+            graspd_core::score::Metric::ForceClosure,
+            graspd_core::score::Metric::GravityResistance,
         ],
         ..Default::default()
     };
@@ -530,11 +530,11 @@ async fn score_grasps_on_the_box() {
         assert_eq!(s.normals_from, proto::NormalsFrom::Mesh as i32);
         assert_eq!(s.tip_pose.len(), 16);
         assert!(s.ferrari_canny.is_none() && s.robust_force_closure.is_none());
-        let spec = graspd::grasp::GraspSpec {
+        let spec = graspd_core::grasp::GraspSpec {
             contacts: Some(g.contacts.chunks(3).map(|c| [c[0], c[1], c[2]]).collect()),
             ..Default::default()
         };
-        let direct = graspd::score::score_spec(&mesh, &spec, i, &core).unwrap();
+        let direct = graspd_core::score::score_spec(&mesh, &spec, i, &core).unwrap();
         let (got, want) = (
             s.gravity_resistance.unwrap(),
             direct.gravity_resistance.unwrap(),

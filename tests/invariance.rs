@@ -4,9 +4,9 @@
 mod common;
 
 use common::*;
-use graspd::grasp::close_fingers;
-use graspd::metrics::*;
-use graspd::score::{score_grasp, Frame, Metric, ScoreSettings};
+use graspd_core::grasp::close_fingers;
+use graspd_core::metrics::*;
+use graspd_core::score::{score_grasp, Frame, Metric, ScoreSettings};
 use nalgebra::Vector3;
 use proptest::prelude::*;
 
@@ -38,7 +38,7 @@ proptest! {
         // A horizontal grasp of the pawn found by closing the fingers.
         let pose = motion([0.0, 0.0, yaw], [0.0, 0.0, height]) * motion([std::f64::consts::PI, 0.0, 0.0], [0.0, 0.0, 0.0]);
         let contacts = close_fingers(&mesh, &pose, 0.06).unwrap();
-        let g = graspd::grasp::Grasp { contacts, tip_pose: pose, opening: 0.06, normals_from: graspd::grasp::NormalsFrom::ClosingFingers, warnings: vec![] };
+        let g = graspd_core::grasp::Grasp { contacts, tip_pose: pose, opening: 0.06, normals_from: graspd_core::grasp::NormalsFrom::ClosingFingers, warnings: vec![] };
         let m = motion(r, t);
         let mesh2 = mesh.transformed(&m);
         let g2 = g.transformed(&m);
@@ -56,7 +56,7 @@ proptest! {
         if ga.is_finite() { prop_assert!(rel(ga, gb) <= pyramid_tol, "gravity {} vs {}", ga, gb); }
         // With the exact cone the values agree to solver precision.
         let mut e1 = settings(vec![Metric::GravityResistance]);
-        e1.cone = graspd::friction_cone::ConeKind::Exact;
+        e1.cone = graspd_core::mechanics::friction_cone::ConeKind::Exact;
         let mut e2 = e1.clone();
         e2.gravity_direction = s2.gravity_direction;
         let (xa, xb) = (score_grasp(&mesh, &g, 0, &e1).gravity_resistance.unwrap(), score_grasp(&mesh2, &g2, 0, &e2).gravity_resistance.unwrap());

@@ -3,12 +3,12 @@
 mod common;
 
 use common::*;
-use graspd::contact::{Contact, ContactModel};
-use graspd::forces::Solver;
-use graspd::friction_cone::{ConeKind, FrictionCone};
-use graspd::grasp_map::GraspMap;
-use graspd::metrics::*;
-use graspd::wrench::Wrench;
+use graspd_core::mechanics::contact::{Contact, ContactModel};
+use graspd_core::mechanics::forces::Solver;
+use graspd_core::mechanics::friction_cone::{ConeKind, FrictionCone};
+use graspd_core::mechanics::grasp_map::GraspMap;
+use graspd_core::mechanics::wrench::Wrench;
+use graspd_core::metrics::*;
 use nalgebra::{Point3, Vector3};
 use rand::{Rng, SeedableRng};
 
@@ -280,7 +280,7 @@ fn planar_path_matches_clarabel() {
             num_facets: [8, 16, 64][rng.random_range(0..3)],
             ..FrictionCone::default()
         };
-        let p = graspd::forces::ForceProblem::new(
+        let p = graspd_core::mechanics::forces::ForceProblem::new(
             GraspMap::new(&c, cone.model, Point3::new(0.0, 0.0, 0.02)),
             cone,
         );
@@ -371,12 +371,12 @@ fn sampled_ferrari_canny_converges_down_to_exact() {
 fn monte_carlo_metrics_are_identical_on_1_and_4_threads() {
     let mesh = pawn_mesh();
     let pose = common::motion([std::f64::consts::PI, 0.0, 0.0], [0.0, 0.0, 0.045]);
-    let contacts = graspd::grasp::close_fingers(&mesh, &pose, 0.05).unwrap();
-    let g = graspd::grasp::Grasp {
+    let contacts = graspd_core::grasp::close_fingers(&mesh, &pose, 0.05).unwrap();
+    let g = graspd_core::grasp::Grasp {
         contacts,
         tip_pose: pose,
         opening: 0.05,
-        normals_from: graspd::grasp::NormalsFrom::ClosingFingers,
+        normals_from: graspd_core::grasp::NormalsFrom::ClosingFingers,
         warnings: vec![],
     };
     let run = |threads: usize| {
@@ -456,7 +456,7 @@ fn closing_fingers_on_cylinder_finds_antipodal_contacts() {
     let mesh = cylinder_mesh();
     // Horizontal closing axis through the axis at mid-height, approach from above.
     let pose = common::motion([std::f64::consts::PI, 0.0, 0.0], [0.0, 0.0, 0.035]);
-    let c = graspd::grasp::close_fingers(&mesh, &pose, 0.07).unwrap();
+    let c = graspd_core::grasp::close_fingers(&mesh, &pose, 0.07).unwrap();
     for k in &c {
         let r = (k.point.x.powi(2) + k.point.y.powi(2)).sqrt();
         assert!((r - 0.025).abs() < 1e-3, "radius {r}");
@@ -464,5 +464,5 @@ fn closing_fingers_on_cylinder_finds_antipodal_contacts() {
     }
     assert!(line_test(&c, 0.5).in_closure);
     // Too narrow an opening starts the fingers inside the object.
-    assert!(graspd::grasp::close_fingers(&mesh, &pose, 0.03).is_err());
+    assert!(graspd_core::grasp::close_fingers(&mesh, &pose, 0.03).is_err());
 }

@@ -1,6 +1,6 @@
-//! Format round trips, typed errors, repair and queries of `graspd::mesh`.
+//! Format round trips, typed errors, repair and queries of `graspd_core::mesh`.
 
-use graspd::mesh::{
+use graspd_core::mesh::{
     load_bytes, write_mesh, write_obj, write_stl_binary, LoadOptions, Mesh, MeshError, MeshFormat,
     MeshLimits, RawMesh, RepairOptions, Units,
 };
@@ -872,7 +872,7 @@ fn report_serialises_with_the_documented_field_names() {
         assert!(v.get(key).is_some(), "{key}");
     }
     assert!(v["bounding_box"].get("min").is_some());
-    let back: graspd::mesh::MeshReport = serde_json::from_value(v).unwrap();
+    let back: graspd_core::mesh::MeshReport = serde_json::from_value(v).unwrap();
     assert_eq!(back, r);
 }
 

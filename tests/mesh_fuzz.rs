@@ -1,6 +1,8 @@
 //! Malformed input never panics: mutated and truncated files in every format.
 
-use graspd::mesh::{load_bytes, write_mesh, LoadOptions, Mesh, MeshFormat, RawMesh, RepairOptions};
+use graspd_core::mesh::{
+    load_bytes, write_mesh, LoadOptions, Mesh, MeshFormat, RawMesh, RepairOptions,
+};
 use nalgebra::{Point3, Vector3};
 use proptest::prelude::*;
 

@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::time::Instant;
 
-use graspd::mesh::{load_path, LoadOptions, Mesh, RepairOptions};
+use graspd_core::mesh::{load_path, LoadOptions, Mesh, RepairOptions};
 
 fn reference(name: &str) -> Option<std::path::PathBuf> {
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))

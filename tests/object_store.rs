@@ -162,9 +162,9 @@ impl Drop for S3Server {
 }
 
 fn box_stl(size: f64) -> Vec<u8> {
-    let raw = graspd::shapes::box_mesh_subdivided(nalgebra::Vector3::new(size, 0.04, 0.06), 4);
+    let raw = graspd_core::shapes::box_mesh_subdivided(nalgebra::Vector3::new(size, 0.04, 0.06), 4);
     let mut out = Vec::new();
-    graspd::mesh::write_stl_binary(&raw, &mut out).unwrap();
+    graspd_core::mesh::write_stl_binary(&raw, &mut out).unwrap();
     out
 }
 

@@ -3,12 +3,12 @@
 mod common;
 
 use common::*;
-use graspd::gripper::Gripper;
-use graspd::mesh::Mesh;
-use graspd::planner::{
+use graspd_core::gripper::Gripper;
+use graspd_core::mesh::Mesh;
+use graspd_core::planner::{
     plan, EmptyReason, PlanEvent, PlanPhase, PlanRequest, PlanResult, SamplerKind,
 };
-use graspd::score::{Metric, ScoreSettings};
+use graspd_core::score::{Metric, ScoreSettings};
 use nalgebra::{Matrix3, Point3, Vector3};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
@@ -68,7 +68,7 @@ fn check_plan(mesh: &Mesh, g: &Gripper, r: &PlanResult) {
         );
         assert!(pg.opening >= pg.contact_distance && pg.opening <= g.max_opening + 1e-12);
         assert!(pg.clearance_margin > 0.0);
-        let pose = graspd::grasp::pose_from_matrix(&pg.tip_pose).unwrap();
+        let pose = graspd_core::grasp::pose_from_matrix(&pg.tip_pose).unwrap();
         for b in g.boxes(pg.opening, 0.0) {
             let n = 5;
             for i in 0..n {
@@ -133,7 +133,7 @@ fn every_gripper_preset_plans_the_pawn() {
 #[test]
 fn too_wide_object_gives_empty_result_with_reason() {
     // A 20 cm sphere: every chord inside a friction cone is longer than 17 cm.
-    let mesh = Mesh::from_raw(graspd::shapes::icosphere(0.1, 3), &Default::default()).unwrap();
+    let mesh = Mesh::from_raw(graspd_core::shapes::icosphere(0.1, 3), &Default::default()).unwrap();
     let r = run(&mesh, &request(50));
     assert!(r.grasps.is_empty());
     assert_eq!(r.reason, Some(EmptyReason::NoCandidatesInReach));
@@ -208,9 +208,10 @@ fn cancellation_stops_within_bounded_work() {
 #[test]
 fn antipodal_sampler_keeps_more_than_uniform_pairs_on_a_large_object() {
     // A 12 cm sphere: random pairs are mostly farther apart than the 7.5 cm opening.
-    let mesh = Mesh::from_raw(graspd::shapes::icosphere(0.06, 3), &Default::default()).unwrap();
+    let mesh =
+        Mesh::from_raw(graspd_core::shapes::icosphere(0.06, 3), &Default::default()).unwrap();
     let stats = |kind| {
-        let p = graspd::planner::SamplerParams {
+        let p = graspd_core::planner::SamplerParams {
             kind,
             count: 200,
             min_distance: 0.03,
@@ -219,7 +220,7 @@ fn antipodal_sampler_keeps_more_than_uniform_pairs_on_a_large_object() {
             seed: 1,
             attempts_per_candidate: 500,
         };
-        graspd::planner::sample_candidates(&mesh, &p, &AtomicBool::new(false)).1
+        graspd_core::planner::sample_candidates(&mesh, &p, &AtomicBool::new(false)).1
     };
     let (u, a) = (
         stats(SamplerKind::UniformPairs),
@@ -230,7 +231,7 @@ fn antipodal_sampler_keeps_more_than_uniform_pairs_on_a_large_object() {
     // 6 cm pawn, antipodal keeps most draws.
     assert_eq!(a.kept, 0);
     let pawn = pawn_mesh();
-    let p = graspd::planner::SamplerParams {
+    let p = graspd_core::planner::SamplerParams {
         kind: SamplerKind::Antipodal,
         count: 200,
         min_distance: 0.01,
@@ -239,7 +240,7 @@ fn antipodal_sampler_keeps_more_than_uniform_pairs_on_a_large_object() {
         seed: 1,
         attempts_per_candidate: 500,
     };
-    let s = graspd::planner::sample_candidates(&pawn, &p, &AtomicBool::new(false)).1;
+    let s = graspd_core::planner::sample_candidates(&pawn, &p, &AtomicBool::new(false)).1;
     assert_eq!(s.kept, 200);
     assert!(s.kept_fraction() > 0.5, "{}", s.kept_fraction());
 }
@@ -249,7 +250,7 @@ fn plan_exports_a_valid_glb() {
     let mesh = pawn_mesh();
     let r = run(&mesh, &request(80));
     let mut buf = Vec::new();
-    graspd::planner::write_plan_glb(&mesh, &r, &mut buf).unwrap();
+    graspd_core::export::write_plan_glb(&mesh, &r, &mut buf).unwrap();
     assert_eq!(&buf[0..4], b"glTF");
     assert_eq!(
         u32::from_le_bytes(buf[8..12].try_into().unwrap()) as usize,
@@ -274,7 +275,7 @@ fn approach_cone_and_support_plane_are_respected() {
     let mesh = box_mesh();
     let mut req = request(150);
     let axis = Vector3::new(1.0, 0.0, -1.0).normalize();
-    req.approach_cone = Some(graspd::planner::ApproachCone {
+    req.approach_cone = Some(graspd_core::planner::ApproachCone {
         direction: axis.into(),
         max_angle: 0.5,
     });
@@ -289,13 +290,13 @@ fn approach_cone_and_support_plane_are_respected() {
     }
     // A table raised to 4 cm leaves only grasps whose gripper stays above it.
     let mut req = request(150);
-    req.support_plane = graspd::planner::SupportPlaneSpec::Custom {
+    req.support_plane = graspd_core::planner::SupportPlaneSpec::Custom {
         point: [0.0, 0.0, 0.04],
         normal: [0.0, 0.0, 1.0],
     };
     let r = run(&mesh, &req);
     for g in &r.grasps {
-        let pose = graspd::grasp::pose_from_matrix(&g.tip_pose).unwrap();
+        let pose = graspd_core::grasp::pose_from_matrix(&g.tip_pose).unwrap();
         for b in req.gripper.boxes(g.opening, 0.0) {
             for c in b.corners() {
                 assert!((pose * c).z >= 0.04 - 1e-6, "below the raised table");

@@ -6,12 +6,12 @@ mod common;
 use common::in_process::meshes_dir;
 
 use futures::StreamExt;
-use graspd::grasp::GraspSpec;
-use graspd::mesh::{LoadOptions, Mesh, MeshFormat, MeshLimits, Units};
-use graspd::planner::PlanRequest;
-use graspd::score::{score_spec, Metric, ScoreSettings};
 use graspd::server::{OpsConfig, Running};
 use graspd::service::{ScoreRequest, ServiceConfig};
+use graspd_core::grasp::GraspSpec;
+use graspd_core::mesh::{LoadOptions, Mesh, MeshFormat, MeshLimits, Units};
+use graspd_core::planner::PlanRequest;
+use graspd_core::score::{score_spec, Metric, ScoreSettings};
 use reqwest::header::{ACCEPT, CONTENT_TYPE, LOCATION};
 use reqwest::StatusCode;
 use serde_json::{json, Value};

@@ -2,15 +2,15 @@
 //! single-flight parsing, streamed scores and plans, cancellation.
 
 use futures::StreamExt;
-use graspd::grasp::GraspSpec;
-use graspd::mesh::write_obj;
-use graspd::planner::PlanRequest;
-use graspd::score::{Metric, ScoreSettings};
 use graspd::service::{
-    LocalStore, PlanCall, PlanStreamEvent, RequestContext, ScoreRequest, Service, ServiceConfig,
-    ServiceError, UploadMeta,
+    LocalStore, MeshId, PlanCall, PlanStreamEvent, RequestContext, ScoreRequest, Service,
+    ServiceConfig, ServiceError, UploadMeta,
 };
-use graspd::shapes;
+use graspd_core::grasp::GraspSpec;
+use graspd_core::mesh::{write_obj, MeshFormat, Units};
+use graspd_core::planner::PlanRequest;
+use graspd_core::score::{Metric, ScoreSettings};
+use graspd_core::shapes;
 use nalgebra::Vector3;
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
@@ -74,7 +74,7 @@ async fn ids_are_content_addresses_of_bytes_and_options() {
     let explicit = s
         .upload_bytes(
             UploadMeta {
-                format: Some("obj".into()),
+                format: Some(MeshFormat::Obj),
                 ..meta("a.obj")
             },
             box_obj(),
@@ -86,7 +86,7 @@ async fn ids_are_content_addresses_of_bytes_and_options() {
     let mm = s
         .upload_bytes(
             UploadMeta {
-                units: Some("mm".into()),
+                units: Units::Mm,
                 ..meta("a.obj")
             },
             box_obj(),
@@ -133,19 +133,9 @@ async fn bad_uploads_are_refused_and_store_nothing() {
         ),
     ] {
         let e = s.upload_bytes(meta(name), bytes, ctx()).await.unwrap_err();
-        assert_eq!(e.kind(), kind, "{name}: {e}");
+        assert_eq!(e.kind().name(), kind, "{name}: {e}");
     }
-    let e = s
-        .upload_bytes(
-            UploadMeta {
-                format: Some("step".into()),
-                ..meta("x")
-            },
-            box_obj(),
-            ctx(),
-        )
-        .await
-        .unwrap_err();
+    let e = UploadMeta::parse(Some("x".into()), Some("step"), None).unwrap_err();
     assert_eq!(e.field(), Some("format"), "{e}");
     assert_eq!(s.store().usage().await.unwrap().0, 1);
     assert_eq!(s.get_mesh(&good.id).await.unwrap(), good);
@@ -306,7 +296,7 @@ async fn score_stream_yields_each_index_once_with_the_core_values() {
     let items: Vec<_> = s
         .score(
             ScoreRequest {
-                mesh_id: info.id.clone(),
+                mesh_id: Some(info.id.clone()),
                 grasps: grasps.clone(),
                 settings: settings.clone(),
             },
@@ -330,14 +320,14 @@ async fn score_stream_yields_each_index_once_with_the_core_values() {
         }
         let got = it.score.as_ref().unwrap();
         let want =
-            graspd::score::score_spec(&mesh, &grasps[it.index], it.index, &settings).unwrap();
+            graspd_core::score::score_spec(&mesh, &grasps[it.index], it.index, &settings).unwrap();
         assert_eq!(got.force_closure, Some(true));
         assert_eq!(got.gravity_resistance, want.gravity_resistance);
     }
     let e = s
         .score(
             ScoreRequest {
-                mesh_id: info.id,
+                mesh_id: Some(info.id),
                 grasps,
                 settings: ScoreSettings {
                     mu: -1.0,
@@ -349,7 +339,7 @@ async fn score_stream_yields_each_index_once_with_the_core_values() {
         .await
         .err()
         .unwrap();
-    assert_eq!(e.kind(), "invalid_argument", "{e}");
+    assert_eq!(e.kind().name(), "invalid_argument", "{e}");
     assert!(e.field().unwrap().starts_with("settings."), "{e}");
 }
 
@@ -468,18 +458,13 @@ async fn dropping_a_plan_stream_frees_the_pool() {
 async fn unknown_and_malformed_ids() {
     let dir = tempfile::tempdir().unwrap();
     let s = service(dir.path());
-    let e = s
-        .get_mesh("0123456789abcdef0123456789abcdef")
-        .await
-        .unwrap_err();
-    assert_eq!(e.kind(), "not_found");
-    let e = s.get_mesh("../etc/passwd").await.unwrap_err();
+    let unknown: MeshId = "0123456789abcdef0123456789abcdef".parse().unwrap();
+    let e = s.get_mesh(&unknown).await.unwrap_err();
+    assert_eq!(e.kind().name(), "not_found");
+    let e = ServiceError::from("../etc/passwd".parse::<MeshId>().unwrap_err());
     assert_eq!(e.field(), Some("mesh_id"));
-    let e = s
-        .delete_mesh("0123456789abcdef0123456789abcdef")
-        .await
-        .unwrap_err();
-    assert_eq!(e.kind(), "not_found");
+    let e = s.delete_mesh(&unknown).await.unwrap_err();
+    assert_eq!(e.kind().name(), "not_found");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -491,9 +476,12 @@ async fn delete_removes_record_bytes_and_cache_entry() {
         .await
         .unwrap();
     s.delete_mesh(&info.id).await.unwrap();
-    assert_eq!(s.get_mesh(&info.id).await.unwrap_err().kind(), "not_found");
     assert_eq!(
-        s.mesh(&info.id, ctx()).await.unwrap_err().kind(),
+        s.get_mesh(&info.id).await.unwrap_err().kind().name(),
+        "not_found"
+    );
+    assert_eq!(
+        s.mesh(&info.id, ctx()).await.unwrap_err().kind().name(),
         "not_found"
     );
     assert_eq!(

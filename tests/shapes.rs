@@ -1,12 +1,12 @@
-//! Independent checks of `graspd::shapes`: topology, orientation, volumes, areas, bounds,
+//! Independent checks of `graspd_core::shapes`: topology, orientation, volumes, areas, bounds,
 //! the nozzle's bore and profile validation. All geometry is recomputed here from the
 //! raw vertex/triangle lists.
 
 use std::collections::{HashMap, HashSet};
 use std::f64::consts::{PI, TAU};
 
-use graspd::mesh::RawMesh;
-use graspd::shapes::*;
+use graspd_core::mesh::RawMesh;
+use graspd_core::shapes::*;
 use nalgebra::{Point3, Vector3};
 use proptest::prelude::*;
 
@@ -428,7 +428,7 @@ fn pawn_shape() {
     assert!(rel(v, polygon_factor(48) * revolved_volume(&pawn_profile())) < 1e-12);
     let (lo, hi) = bbox(&m);
     assert_eq!(lo.z, 0.0);
-    let k = graspd::shapes::PAWN_SCALE;
+    let k = graspd_core::shapes::PAWN_SCALE;
     assert!((hi.z - 0.06 * k).abs() < 1e-12);
     assert!(
         (hi.x - 0.0175 * k).abs() < 1e-12,

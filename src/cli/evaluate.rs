@@ -9,9 +9,9 @@
 use super::score::{GraspsFile, SettingsArgs};
 use super::table::{num, render};
 use super::{read_json, MeshArgs};
-use graspd::metrics::stats::{roc_auc, spearman};
-use graspd::metrics::RobustMode;
-use graspd::score::{score_spec, Frame, GraspScore, Metric};
+use graspd_core::metrics::stats::{roc_auc, spearman};
+use graspd_core::metrics::RobustMode;
+use graspd_core::score::{score_spec, Frame, GraspScore, Metric};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -151,7 +151,7 @@ pub fn run(a: Args) -> Result<(), String> {
         .parent()
         .map(|p| p.to_path_buf())
         .unwrap_or_default();
-    let mut meshes: BTreeMap<PathBuf, graspd::mesh::Mesh> = BTreeMap::new();
+    let mut meshes: BTreeMap<PathBuf, graspd_core::mesh::Mesh> = BTreeMap::new();
     let mut paths = Vec::new();
     for (i, g) in file.grasps.iter().enumerate() {
         let name = g
@@ -185,7 +185,7 @@ pub fn run(a: Args) -> Result<(), String> {
                 return Err(format!("grasp {i}: `trials` is empty"));
             }
             let mesh = &meshes[&paths[i]];
-            let run = |s: &graspd::score::ScoreSettings| {
+            let run = |s: &graspd_core::score::ScoreSettings| {
                 let mut s = s.clone();
                 s.seed = s.seed.wrapping_add(i as u64);
                 score_spec(mesh, &g.spec, i, &s).map_err(|e| format!("grasp {i}: {e}"))

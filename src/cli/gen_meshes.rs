@@ -1,7 +1,7 @@
 //! `graspd gen-meshes --out meshes/`: writes the project's sample objects.
 
-use graspd::mesh::{write_mesh, MeshFormat};
-use graspd::shapes::sample_objects;
+use graspd_core::mesh::{write_mesh, MeshFormat};
+use graspd_core::shapes::sample_objects;
 use std::path::PathBuf;
 
 /// Arguments of `gen-meshes`.

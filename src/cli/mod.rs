@@ -12,7 +12,7 @@ mod serve;
 mod table;
 
 use clap::{Parser, Subcommand};
-use graspd::mesh::{LoadOptions, Mesh, MeshFormat, Units};
+use graspd_core::mesh::{LoadOptions, Mesh, MeshFormat, Units};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 

@@ -4,11 +4,11 @@
 use super::score::SettingsArgs;
 use super::table::{num, render};
 use super::MeshArgs;
-use graspd::gripper::Gripper;
-use graspd::planner::{
+use graspd_core::gripper::Gripper;
+use graspd_core::planner::{
     plan, ApproachCone, PlanEvent, PlanPhase, PlanRequest, SamplerKind, SupportPlaneSpec,
 };
-use graspd::score::Metric;
+use graspd_core::score::Metric;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
@@ -174,7 +174,7 @@ pub fn run(a: Args) -> Result<(), String> {
     }
     if let Some(path) = &a.export {
         let mut buf = Vec::new();
-        graspd::planner::write_plan_glb(&mesh, &result, &mut buf).map_err(|e| e.to_string())?;
+        graspd_core::export::write_plan_glb(&mesh, &result, &mut buf).map_err(|e| e.to_string())?;
         std::fs::write(path, buf).map_err(|e| format!("{}: {e}", path.display()))?;
     }
     if a.json {

@@ -2,10 +2,10 @@
 
 use super::table::{num, render};
 use super::{read_json, MeshArgs};
-use graspd::friction_cone::ConeKind;
-use graspd::grasp::GraspSpec;
-use graspd::metrics::RobustMode;
-use graspd::score::{score_spec, Frame, GraspScore, Metric, ScoreSettings};
+use graspd_core::grasp::GraspSpec;
+use graspd_core::mechanics::friction_cone::ConeKind;
+use graspd_core::metrics::RobustMode;
+use graspd_core::score::{score_spec, Frame, GraspScore, Metric, ScoreSettings};
 use rayon::prelude::*;
 use serde::Deserialize;
 use std::path::PathBuf;
@@ -154,7 +154,8 @@ pub fn run(a: Args) -> Result<(), String> {
         .parent()
         .map(|p| p.to_path_buf())
         .unwrap_or_default();
-    let mut meshes: std::collections::HashMap<PathBuf, graspd::mesh::Mesh> = Default::default();
+    let mut meshes: std::collections::HashMap<PathBuf, graspd_core::mesh::Mesh> =
+        Default::default();
     let mut results: Vec<GraspScore> = Vec::new();
     let mut paths = Vec::new();
     for (i, g) in file.grasps.iter().enumerate() {

@@ -1,9 +1,9 @@
 //! `graspd serve`: the gRPC + REST server over the service layer.
 
-use graspd::mesh::MeshLimits;
 use graspd::middleware::tls::TlsFiles;
 use graspd::server::{start_with, OpsConfig, ServerConfig};
 use graspd::service::{ObjectStoreOptions, RequestLimits, ServiceConfig, StoreSpec};
+use graspd_core::mesh::MeshLimits;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -65,7 +65,7 @@ pub struct Args {
     #[arg(long, env = "GRASPD_MAX_GRASPS", default_value_t = 10_000)]
     pub max_grasps: usize,
     /// Largest Monte Carlo sample count of robust force closure in one request.
-    #[arg(long, env = "GRASPD_MAX_SAMPLES", default_value_t = graspd::score::MAX_SAMPLES)]
+    #[arg(long, env = "GRASPD_MAX_SAMPLES", default_value_t = graspd_core::score::MAX_SAMPLES)]
     pub max_samples: usize,
     /// Largest number of candidates of one plan.
     #[arg(long, env = "GRASPD_MAX_CANDIDATES", default_value_t = 100_000)]

@@ -9,6 +9,7 @@
 pub mod convert;
 mod service;
 pub mod status;
+pub mod timeout;
 
 pub use service::GraspPlannerService;
 

@@ -8,7 +8,8 @@ use super::convert::{input, output, plan};
 use super::proto::grasp_planner_server::GraspPlanner;
 use super::proto::{self, upload_mesh_request::Payload};
 use super::status::from_client_stream;
-use crate::service::{parse_grpc_timeout, PlanStreamEvent, RequestContext, Service, ServiceError};
+use super::timeout::parse_grpc_timeout;
+use crate::service::{RequestContext, Service, ServiceError};
 use futures::stream::{BoxStream, StreamExt};
 use tonic::{Request, Response, Status, Streaming};
 use tracing::Instrument;
@@ -88,32 +89,6 @@ fn upload_chunks(
     })
 }
 
-/// The plan stream, with a guarantee: it ends with a summary, with the service's error
-/// (DEADLINE_EXCEEDED, ...), or with an INTERNAL error when the planner stopped without
-/// either (a failure the server logged).
-fn plan_stream(
-    events: BoxStream<'static, Result<PlanStreamEvent, ServiceError>>,
-) -> BoxStream<'static, Result<proto::PlanGraspsEvent, Status>> {
-    futures::stream::unfold(Some((events, false)), |state| async move {
-        let (mut events, summarised) = state?;
-        match events.next().await {
-            Some(Err(e)) => Some((Err(Status::from(e)), None)),
-            Some(Ok(e)) => {
-                let summarised = summarised || matches!(e, PlanStreamEvent::Summary(_));
-                Some((Ok(output::plan_event(e)), Some((events, summarised))))
-            }
-            None if summarised => None,
-            None => Some((
-                Err(Status::from(ServiceError::internal(
-                    "the planner stopped before its summary (see the server log)",
-                ))),
-                None,
-            )),
-        }
-    })
-    .boxed()
-}
-
 #[tonic::async_trait]
 impl GraspPlanner for GraspPlannerService {
     async fn upload_mesh(
@@ -128,7 +103,7 @@ impl GraspPlanner for GraspPlannerService {
         let ctx = context(&request);
         async move {
             let mut body = request.into_inner();
-            let meta = input::upload_meta(upload_header(&mut body).await?);
+            let meta = input::upload_meta(upload_header(&mut body).await?)?;
             let info = self
                 .service
                 .upload_mesh(meta, upload_chunks(body), &ctx)
@@ -145,10 +120,11 @@ impl GraspPlanner for GraspPlannerService {
         request: Request<proto::GetMeshRequest>,
     ) -> Result<Response<proto::Mesh>, Status> {
         let id = request.into_inner().mesh_id;
+        let span = span("GetMesh", &id);
         let info = self
             .service
-            .get_mesh(&id)
-            .instrument(span("GetMesh", &id))
+            .get_mesh(&input::mesh_id(&id)?)
+            .instrument(span)
             .await?;
         Ok(Response::new(output::mesh(info)))
     }
@@ -171,9 +147,10 @@ impl GraspPlanner for GraspPlannerService {
         request: Request<proto::DeleteMeshRequest>,
     ) -> Result<Response<proto::DeleteMeshResponse>, Status> {
         let id = request.into_inner().mesh_id;
+        let span = span("DeleteMesh", &id);
         self.service
-            .delete_mesh(&id)
-            .instrument(span("DeleteMesh", &id))
+            .delete_mesh(&input::mesh_id(&id)?)
+            .instrument(span)
             .await?;
         Ok(Response::new(proto::DeleteMeshResponse {}))
     }
@@ -214,7 +191,11 @@ impl GraspPlanner for GraspPlannerService {
             let call = plan::plan_call(r)?;
             tracing::debug!(candidates = call.request.candidates, "planning");
             let events = self.service.plan(call, &ctx).await?;
-            Ok(Response::new(plan_stream(events)))
+            Ok(Response::new(
+                events
+                    .map(|e| e.map(output::plan_event).map_err(Status::from))
+                    .boxed(),
+            ))
         }
         .instrument(span)
         .await

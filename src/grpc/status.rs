@@ -1,4 +1,5 @@
-//! The one mapping between [`ServiceError`] and gRPC status codes.
+//! [`ServiceError`] as a gRPC status: the code is the [`ErrorKind`] table's
+//! ([`crate::service::ErrorKind::grpc_code`]).
 //!
 //! Every status carries the metadata `graspd-error-kind` ([`ServiceError::kind`]) and, for a
 //! bad field, `graspd-error-field` (a JSON path such as `settings.mu`); an overloaded server
@@ -8,27 +9,12 @@ use crate::service::ServiceError;
 use tonic::metadata::MetadataValue;
 use tonic::{Code, Status};
 
-/// The gRPC code of each kind of service error.
-pub fn code(e: &ServiceError) -> Code {
-    match e {
-        ServiceError::InvalidArgument { .. }
-        | ServiceError::InvalidMesh { .. }
-        | ServiceError::TooLarge { .. } => Code::InvalidArgument,
-        ServiceError::NotFound { .. } => Code::NotFound,
-        ServiceError::Overloaded { .. } => Code::ResourceExhausted,
-        ServiceError::DeadlineExceeded { .. } => Code::DeadlineExceeded,
-        ServiceError::Cancelled => Code::Cancelled,
-        ServiceError::Unavailable { .. } => Code::Unavailable,
-        ServiceError::Unauthenticated { .. } => Code::Unauthenticated,
-        ServiceError::Internal { .. } => Code::Internal,
-    }
-}
-
 impl From<ServiceError> for Status {
     fn from(e: ServiceError) -> Self {
-        let mut status = Status::new(code(&e), e.to_string());
+        let kind = e.kind();
+        let mut status = Status::new(kind.grpc_code(), e.to_string());
         let md = status.metadata_mut();
-        md.insert("graspd-error-kind", MetadataValue::from_static(e.kind()));
+        md.insert("graspd-error-kind", MetadataValue::from_static(kind.name()));
         if let Some(field) = e.field() {
             // A field path is ASCII unless a client sent a non-ASCII map key; skip it then
             // (the message still names the field).
@@ -41,6 +27,14 @@ impl From<ServiceError> for Status {
         }
         status
     }
+}
+
+/// The gRPC answer to a request that failed with `e`: a trailers-only response (the
+/// [`crate::middleware::ErrorRenderers::grpc`] of the tower layer).
+pub fn render(e: ServiceError) -> axum::http::Response<bytes::Bytes> {
+    Status::from(e)
+        .into_http::<()>()
+        .map(|()| bytes::Bytes::new())
 }
 
 /// A transport error while reading a client stream (an upload's chunks), as a service error:
@@ -134,7 +128,7 @@ mod tests {
             let kind = e.kind();
             let s = Status::from(e);
             assert_eq!(s.code(), c);
-            assert_eq!(s.metadata().get("graspd-error-kind").unwrap(), kind);
+            assert_eq!(s.metadata().get("graspd-error-kind").unwrap(), kind.name());
         }
     }
 }

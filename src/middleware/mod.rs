@@ -80,8 +80,19 @@ pub async fn matched_path(
     res
 }
 
+/// How the layer writes an error it answers itself (a refused key, a request aborted at
+/// shutdown): one renderer per wire format, handed in by the server assembly, so that the
+/// layer depends on neither adapter.
+#[derive(Clone, Copy)]
+pub struct ErrorRenderers {
+    /// The REST answer (a problem document) to a request for `path`.
+    pub http: fn(path: &str, e: ServiceError) -> Response<Bytes>,
+    /// The gRPC answer (a trailers-only status response).
+    pub grpc: fn(e: ServiceError) -> Response<Bytes>,
+}
+
 /// What the layer shares across requests and transports.
-#[derive(Clone, Default)]
+#[derive(Clone)]
 pub struct Ops {
     /// Request counters and latency histograms.
     pub metrics: metrics::RequestMetrics,
@@ -89,6 +100,8 @@ pub struct Ops {
     pub keys: auth::ApiKeys,
     /// The shutdown switches.
     pub drain: shutdown::Drain,
+    /// How errors of the layer's own are written.
+    pub errors: ErrorRenderers,
 }
 
 /// The layer: see the module docs.
@@ -178,12 +191,12 @@ where
         let transport = self.transport;
         let fut = async move {
             let (mut res, routed) = match rejected {
-                Some(e) => (error_response(grpc, &path, e), false),
+                Some(e) => (error_response(&ops.errors, grpc, &path, e), false),
                 None => {
                     let aborted = ops.drain.requests_aborted();
                     tokio::select! {
                         r = inner.call(req) => (r?.map(OpsBody::stream), true),
-                        _ = aborted => (error_response(grpc, &path, shutdown::aborted()), false),
+                        _ = aborted => (error_response(&ops.errors, grpc, &path, shutdown::aborted()), false),
                     }
                 }
             };
@@ -221,23 +234,19 @@ where
     }
 }
 
-/// An error answered by the layer itself: a problem document for REST (built by the REST
-/// adapter's `IntoResponse`, `instance` set), a trailers-only response for gRPC.
-pub fn error_response<B>(grpc: bool, path: &str, e: ServiceError) -> Response<OpsBody<B>> {
-    if grpc {
-        return tonic::Status::from(e)
-            .into_http::<()>()
-            .map(|()| OpsBody::full(Bytes::new()));
-    }
-    let mut problem = crate::rest::problem::Problem::from(e);
-    problem.instance = Some(path.to_string());
-    let (parts, body) = axum::response::IntoResponse::into_response(problem).into_parts();
-    // The body is one in-memory buffer: it is ready at once.
-    let bytes = axum::body::to_bytes(body, usize::MAX)
-        .now_or_never()
-        .and_then(Result::ok)
-        .unwrap_or_default();
-    Response::from_parts(parts, OpsBody::full(bytes))
+/// An error answered by the layer itself, written by the transport's renderer.
+fn error_response<B>(
+    errors: &ErrorRenderers,
+    grpc: bool,
+    path: &str,
+    e: ServiceError,
+) -> Response<OpsBody<B>> {
+    let res = if grpc {
+        (errors.grpc)(e)
+    } else {
+        (errors.http)(path, e)
+    };
+    res.map(OpsBody::full)
 }
 
 enum Inner<B> {

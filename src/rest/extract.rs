@@ -3,7 +3,7 @@
 
 use super::problem::Problem;
 use super::AppState;
-use crate::service::{RequestContext, ServiceError};
+use crate::service::{MeshId, RequestContext, ServiceError};
 use axum::body::{Body, Bytes};
 use axum::extract::{FromRequest, FromRequestParts, Request};
 use axum::http::request::Parts;
@@ -128,15 +128,15 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequestParts<S> for Query<T> {
     }
 }
 
-/// The `{id}` path segment (validated by the service, which answers 400 for a malformed id).
-pub struct MeshIdPath(pub String);
+/// The `{id}` path segment as a [`MeshId`] (400 on the field `mesh_id` when malformed).
+pub struct MeshIdPath(pub MeshId);
 
 impl<S: Send + Sync> FromRequestParts<S> for MeshIdPath {
     type Rejection = Problem;
 
     async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Self, Problem> {
         match axum::extract::Path::<String>::from_request_parts(parts, state).await {
-            Ok(axum::extract::Path(id)) => Ok(MeshIdPath(id)),
+            Ok(axum::extract::Path(id)) => Ok(MeshIdPath(id.parse().map_err(ServiceError::from)?)),
             Err(e) => Err(ServiceError::invalid("mesh_id", e.body_text()).into()),
         }
     }

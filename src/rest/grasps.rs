@@ -7,30 +7,32 @@ use super::extract::{
 };
 use super::problem::Problem;
 use super::AppState;
-use crate::planner::{PlanRequest, PlannedGrasp};
 use crate::service::{
-    PlanCall, PlanStreamEvent, PlanSummary, ScoreItem, ScoreRequest, ServiceError,
+    collect_plan, collect_scores, MeshId, PlanCall, PlanStreamEvent, PlanSummary, ScoreItem,
+    ScoreRequest, ServiceError,
 };
 use axum::extract::State;
 use axum::http::HeaderMap;
 use axum::response::{IntoResponse, Response};
 use axum::Json;
-use futures::{StreamExt, TryStreamExt};
+use futures::StreamExt;
+use graspd_core::planner::{PlanRequest, PlannedGrasp};
 use serde::Serialize;
 
 /// The body's request for the mesh `id` of the path: a body `mesh_id`, when given (not
 /// empty), must equal it.
-fn for_path(mut request: ScoreRequest, id: String) -> Result<ScoreRequest, ServiceError> {
-    if !request.mesh_id.is_empty() && request.mesh_id != id {
+fn for_path(mut request: ScoreRequest, id: MeshId) -> Result<ScoreRequest, ServiceError> {
+    if let Some(body) = request.mesh_id.as_ref().filter(|b| **b != id) {
         return Err(ServiceError::invalid(
             "mesh_id",
             format!(
-                "the body names mesh {:?} but the path names {id:?}: omit mesh_id or make them equal",
-                request.mesh_id
+                "the body names mesh {:?} but the path names {:?}: omit mesh_id or make them equal",
+                body.as_str(),
+                id.as_str()
             ),
         ));
     }
-    request.mesh_id = id;
+    request.mesh_id = Some(id);
     Ok(request)
 }
 
@@ -89,8 +91,7 @@ pub async fn score_grasps(
         });
         return Ok(ndjson_lines(lines));
     }
-    let mut results: Vec<ScoreItem> = items.try_collect().await?;
-    results.sort_by_key(|r| r.index);
+    let results = collect_scores(items).await?;
     Ok(Json(ScoreResponse { results }).into_response())
 }
 
@@ -154,49 +155,14 @@ pub async fn plan_grasps(
         )
         .await?;
     if wants_ndjson(&headers) {
-        // A plan stream ends with its summary, or with a line `{"error": problem}` (its
-        // deadline passed, or the planner failed); one that ends with neither is aborted,
-        // so the client sees a truncated response.
-        let mut ended = false;
-        let lines = events
-            .map(Some)
-            .chain(futures::stream::once(async { None }))
-            .filter_map(move |e| {
-                let line = match e {
-                    Some(Ok(e)) => {
-                        ended |= matches!(e, PlanStreamEvent::Summary(_));
-                        Some(ndjson_line(&e))
-                    }
-                    Some(Err(e)) => {
-                        ended = true;
-                        Some(ndjson_error_line(e, &instance))
-                    }
-                    None if ended => None,
-                    None => {
-                        tracing::error!("a plan stream ended without a summary");
-                        Some(Err(std::io::Error::other(
-                            "the plan ended without a summary",
-                        )))
-                    }
-                };
-                futures::future::ready(line)
-            });
+        // The stream ends with its summary or one error (the service's guarantee): an error
+        // is a last line `{"error": problem}`.
+        let lines = events.map(move |e| match e {
+            Ok(e) => ndjson_line(&e),
+            Err(e) => ndjson_error_line(e, &instance),
+        });
         return Ok(ndjson_lines(lines));
     }
-    let mut grasps = Vec::new();
-    let mut summary = None;
-    let mut events = events;
-    while let Some(e) = events.next().await {
-        match e? {
-            PlanStreamEvent::Progress { .. } => {}
-            PlanStreamEvent::Grasp(g) => grasps.push(*g),
-            PlanStreamEvent::Summary(s) => summary = Some(*s),
-        }
-    }
-    let summary = summary.ok_or_else(|| {
-        ServiceError::internal(
-            "the plan ended without a summary (the planner failed; see the server log)",
-        )
-    })?;
+    let (grasps, summary) = collect_plan(events).await?;
     Ok(Json(PlanResponse { grasps, summary }).into_response())
 }

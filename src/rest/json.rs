@@ -203,7 +203,7 @@ mod tests {
         let deep = format!("{}{}", "[".repeat(100), "]".repeat(100));
         assert_eq!(nesting_depth(deep.as_bytes()), 100);
         let e = from_body_limited::<serde_json::Value>(deep.as_bytes(), 64).unwrap_err();
-        assert_eq!(e.kind(), "too_large");
+        assert_eq!(e.kind(), crate::service::ErrorKind::TooLarge);
         assert!(e.to_string().contains("max_json_depth: 100"), "{e}");
     }
 
@@ -260,7 +260,7 @@ mod tests {
             .unwrap_err();
         assert_eq!(e.path, "settings");
         assert_eq!(e.field, "grip_force_limit");
-        let e = from_body::<crate::planner::PlanRequest>(
+        let e = from_body::<graspd_core::planner::PlanRequest>(
             br#"{"topK": 1, "top": 1, "nmsAngle": 0.1, "nms_angle": 0.2}"#,
         )
         .unwrap_err();
@@ -290,23 +290,23 @@ mod tests {
                 .unwrap_err();
         assert_eq!(e.field(), Some("settings.grip_force_limit"), "{e}");
 
-        let e = from_body::<crate::planner::PlanRequest>(b"{\"top\": 5,}").unwrap_err();
+        let e = from_body::<graspd_core::planner::PlanRequest>(b"{\"top\": 5,}").unwrap_err();
         assert_eq!(e.field(), Some("body"));
         assert!(e.to_string().contains("line 1 column"), "{e}");
     }
 
     #[test]
     fn empty_body_is_all_defaults_and_camel_case_equals_snake_case() {
-        let p: crate::planner::PlanRequest = from_body(b"").unwrap();
-        assert_eq!(p, crate::planner::PlanRequest::default());
-        let a: crate::planner::PlanRequest = from_body(
+        let p: graspd_core::planner::PlanRequest = from_body(b"").unwrap();
+        assert_eq!(p, graspd_core::planner::PlanRequest::default());
+        let a: graspd_core::planner::PlanRequest = from_body(
             br#"{"nmsDistance": 0.02, "attemptsPerCandidate": 7, "score": {"rfcMode": "pose"}}"#,
         )
         .unwrap();
-        let b: crate::planner::PlanRequest =
+        let b: graspd_core::planner::PlanRequest =
             from_body(br#"{"nms_distance": 0.02, "attempts_per_candidate": 7, "score": {"rfc_mode": "pose"}}"#)
                 .unwrap();
         assert_eq!(a, b);
-        assert_ne!(a, crate::planner::PlanRequest::default());
+        assert_ne!(a, graspd_core::planner::PlanRequest::default());
     }
 }

@@ -10,41 +10,18 @@ use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use futures::StreamExt;
+use graspd_core::mesh::{MeshFormat, Units};
 use serde::Deserialize;
 
-/// Mesh file formats (`auto`: detected from the content; the name's extension breaks ties).
-#[derive(utoipa::ToSchema)]
-#[schema(rename_all = "snake_case")]
-#[allow(dead_code)]
-pub enum FormatName {
-    /// Detect from the content (the default).
-    Auto,
-    /// Wavefront OBJ.
-    Obj,
-    /// STL, binary or ASCII.
-    Stl,
-    /// PLY, binary or ASCII.
-    Ply,
-    /// OFF.
-    Off,
-}
-
-/// Units of a mesh file's coordinates.
-#[derive(utoipa::ToSchema)]
-#[allow(dead_code)]
-pub enum UnitName {
-    /// Metres (the default).
-    #[schema(rename = "m")]
-    M,
-    /// Millimetres.
-    #[schema(rename = "mm")]
-    Mm,
-    /// Centimetres.
-    #[schema(rename = "cm")]
-    Cm,
-    /// Inches.
-    #[schema(rename = "in")]
-    In,
+/// The schema of `?format=`: a [`MeshFormat`] name, or `auto` (detect from the content; the
+/// name's extension breaks ties).
+fn format_choice() -> utoipa::openapi::schema::Object {
+    let names = std::iter::once(MeshFormat::AUTO).chain(MeshFormat::ALL.map(MeshFormat::name));
+    utoipa::openapi::schema::ObjectBuilder::new()
+        .schema_type(utoipa::openapi::schema::Type::String)
+        .enum_values(Some(names))
+        .default(Some(MeshFormat::AUTO.into()))
+        .build()
 }
 
 /// The query of `POST /v1/meshes` (the service's `UploadMeta`).
@@ -53,10 +30,10 @@ pub enum UnitName {
 #[into_params(parameter_in = Query)]
 pub struct UploadParams {
     /// How to read the bytes: `obj`, `stl`, `ply`, `off` or `auto` (default).
-    #[param(value_type = Option<FormatName>)]
+    #[param(schema_with = format_choice)]
     pub format: Option<String>,
     /// Unit of the file's coordinates (converted to metres): `m` (default), `mm`, `cm`, `in`.
-    #[param(value_type = Option<UnitName>)]
+    #[param(value_type = Option<Units>)]
     pub units: Option<String>,
     /// A display name, e.g. the file name (its extension breaks format-detection ties).
     pub name: Option<String>,
@@ -103,15 +80,14 @@ pub async fn upload_mesh(
     body: Body,
 ) -> Result<Response, Problem> {
     let ctx = request_context(&headers, q.timeout_ms.as_deref())?;
-    let meta = UploadMeta {
-        name: q.name,
-        format: q.format,
-        units: q.units,
-    };
     let mut chunks = body
         .into_data_stream()
         .map(|chunk| chunk.map_err(body_error));
-    let info = match app.service.upload_mesh(meta, &mut chunks, &ctx).await {
+    let stored = match UploadMeta::parse(q.name, q.format.as_deref(), q.units.as_deref()) {
+        Ok(meta) => app.service.upload_mesh(meta, &mut chunks, &ctx).await,
+        Err(e) => Err(e),
+    };
+    let info = match stored {
         Ok(info) => info,
         Err(e) => {
             // The service may stop reading early (too large, not a mesh, a bad query):

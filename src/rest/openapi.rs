@@ -4,13 +4,13 @@
 //!
 //! Every schema is derived on the type it describes: the core's (`PlanRequest`,
 //! `ScoreSettings`, `GraspSpec`, `GraspScore`, `PlannedGrasp`, `MeshReport`, `Gripper`, ...;
-//! the shapes serde hides from the derive are in [`crate::schema`]) and the service layer's
+//! the shapes serde hides from the derive are in [`graspd_core::schema`]) and the service layer's
 //! (`ScoreRequest`, `MeshInfo`, `MeshPage`, `ScoreItem`, `ItemError`, `PlanSummary`,
 //! `PlanStreamEvent`). This module adds the routes, the REST adapter's own types (query
 //! enums, `Problem`, the one-document responses) and the tags.
 
-use crate::gripper::Gripper;
 use crate::service::{ItemError, MeshInfo, MeshPage, PlanStreamEvent, PlanSummary, ScoreItem};
+use graspd_core::gripper::Gripper;
 use utoipa::OpenApi;
 
 /// The OpenAPI document.
@@ -36,8 +36,8 @@ use utoipa::OpenApi;
     ),
     components(schemas(
         Gripper,
-        super::meshes::FormatName,
-        super::meshes::UnitName,
+        graspd_core::mesh::MeshFormat,
+        graspd_core::mesh::Units,
         super::problem::Problem,
         MeshInfo,
         MeshPage,

@@ -1,6 +1,6 @@
-//! Errors as HTTP: the one place that maps a [`ServiceError`] (and the router's own failures:
-//! unknown route, wrong method, wrong content type) to a status code and an RFC 9457
-//! problem document (`application/problem+json`).
+//! Errors as HTTP: a [`ServiceError`] (and the router's own failures: unknown route, wrong
+//! method, wrong content type) as an RFC 9457 problem document (`application/problem+json`)
+//! with the status of its row of the [`ErrorKind`] table.
 //!
 //! A [`Problem`] response carries the document in its extensions too; the
 //! [`problem_documents`] middleware fills in `instance` (the request path, which an error
@@ -8,7 +8,7 @@
 //! document (axum's 405, a future layer's plain-text error) into one, so that EVERY error
 //! response of the REST API is `application/problem+json`.
 
-use crate::service::ServiceError;
+use crate::service::{ErrorKind, ServiceError};
 use axum::body::Body;
 use axum::extract::Request;
 use axum::http::{header, HeaderValue, StatusCode};
@@ -34,10 +34,8 @@ pub const TYPE_PREFIX: &str = "https://graspd.dev/problems/";
     "field": "settings.muu"
 }))]
 pub struct Problem {
-    /// `https://graspd.dev/problems/<kind>`; the kind is `invalid_argument`,
-    /// `invalid_mesh`, `too_large`, `not_found`, `overloaded`, `deadline_exceeded`,
-    /// `cancelled`, `unavailable`, `unauthenticated`, `internal`, `method_not_allowed` or
-    /// `unsupported_media_type`.
+    /// `https://graspd.dev/problems/<kind>`, the kind's name (`invalid_argument`,
+    /// `not_found`, ...: see `ErrorKind`).
     #[serde(rename = "type")]
     #[schema(rename = "type")]
     pub type_uri: String,
@@ -60,31 +58,15 @@ pub struct Problem {
     pub retry_after_s: Option<u64>,
 }
 
-/// The status and title of each kind of [`ServiceError`].
-fn status_of(e: &ServiceError) -> (StatusCode, &'static str) {
-    match e {
-        ServiceError::InvalidArgument { .. } => (StatusCode::BAD_REQUEST, "Invalid argument"),
-        ServiceError::InvalidMesh { .. } => (StatusCode::UNPROCESSABLE_ENTITY, "Invalid mesh"),
-        ServiceError::TooLarge { .. } => (StatusCode::PAYLOAD_TOO_LARGE, "Too large"),
-        ServiceError::NotFound { .. } => (StatusCode::NOT_FOUND, "Not found"),
-        ServiceError::Overloaded { .. } => (StatusCode::TOO_MANY_REQUESTS, "Overloaded"),
-        ServiceError::DeadlineExceeded { .. } => (StatusCode::GATEWAY_TIMEOUT, "Deadline exceeded"),
-        ServiceError::Cancelled => (CLIENT_CLOSED_REQUEST, "Cancelled by the client"),
-        ServiceError::Unavailable { .. } => (StatusCode::SERVICE_UNAVAILABLE, "Unavailable"),
-        ServiceError::Unauthenticated { .. } => (StatusCode::UNAUTHORIZED, "Unauthenticated"),
-        ServiceError::Internal { .. } => (StatusCode::INTERNAL_SERVER_ERROR, "Internal error"),
-    }
-}
-
-/// 499, nginx's "client closed request" (no standard code exists).
-pub const CLIENT_CLOSED_REQUEST: StatusCode = match StatusCode::from_u16(499) {
-    Ok(s) => s,
-    Err(_) => StatusCode::BAD_REQUEST,
-};
-
 impl Problem {
-    /// A problem of `kind` (the last segment of its `type`) with `status`.
-    pub fn new(
+    /// A problem of `kind` (its `type`, `title` and `status` from the kind's row).
+    pub fn new(kind: ErrorKind, detail: impl Into<String>) -> Self {
+        let codes = kind.codes();
+        Self::with_status(codes.http, codes.name, codes.title, detail)
+    }
+
+    /// A problem of a kind outside the table (a status no [`ErrorKind`] has).
+    fn with_status(
         status: StatusCode,
         kind: &str,
         title: impl Into<String>,
@@ -104,9 +86,7 @@ impl Problem {
     /// 404 for a path no route serves.
     pub fn no_route(method: &axum::http::Method, path: &str) -> Self {
         Self::new(
-            StatusCode::NOT_FOUND,
-            "not_found",
-            "Not found",
+            ErrorKind::NotFound,
             format!("no route for {method} {path}: the API is described at /openapi.json"),
         )
     }
@@ -118,9 +98,7 @@ impl Problem {
             |g| format!("got {g:?}"),
         );
         Self::new(
-            StatusCode::UNSUPPORTED_MEDIA_TYPE,
-            "unsupported_media_type",
-            "Unsupported media type",
+            ErrorKind::UnsupportedMediaType,
             format!("send the request body as JSON with Content-Type: application/json ({got})"),
         )
     }
@@ -133,24 +111,7 @@ impl Problem {
         body: &str,
         allow: Option<&str>,
     ) -> Self {
-        let kind = match status {
-            StatusCode::METHOD_NOT_ALLOWED => "method_not_allowed".to_string(),
-            StatusCode::UNSUPPORTED_MEDIA_TYPE => "unsupported_media_type".to_string(),
-            StatusCode::NOT_FOUND => "not_found".to_string(),
-            StatusCode::PAYLOAD_TOO_LARGE => "too_large".to_string(),
-            StatusCode::REQUEST_TIMEOUT | StatusCode::GATEWAY_TIMEOUT => {
-                "deadline_exceeded".to_string()
-            }
-            StatusCode::TOO_MANY_REQUESTS => "overloaded".to_string(),
-            StatusCode::SERVICE_UNAVAILABLE => "unavailable".to_string(),
-            StatusCode::UNAUTHORIZED => "unauthenticated".to_string(),
-            s if s.is_server_error() => "internal".to_string(),
-            s => s
-                .canonical_reason()
-                .unwrap_or("error")
-                .to_ascii_lowercase()
-                .replace([' ', '-'], "_"),
-        };
+        let kind = ErrorKind::from_http_status(status);
         let title = status.canonical_reason().unwrap_or("Error");
         let body = body.trim();
         let detail = if status == StatusCode::METHOD_NOT_ALLOWED {
@@ -163,32 +124,41 @@ impl Problem {
         } else {
             body.to_string()
         };
-        Self::new(status, &kind, title, detail)
+        match kind {
+            Some(kind) => Self::new(kind, detail),
+            None => {
+                let name = title.to_ascii_lowercase().replace([' ', '-'], "_");
+                Self::with_status(status, &name, title, detail)
+            }
+        }
     }
 
     fn status_code(&self) -> StatusCode {
         StatusCode::from_u16(self.status).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR)
     }
 
-    fn body(&self) -> Body {
-        Body::from(serde_json::to_vec(self).unwrap_or_else(|_| b"{}".to_vec()))
+    fn body(&self) -> bytes::Bytes {
+        serde_json::to_vec(self)
+            .unwrap_or_else(|_| b"{}".to_vec())
+            .into()
     }
 }
 
 impl From<ServiceError> for Problem {
     fn from(e: ServiceError) -> Self {
-        let (status, title) = status_of(&e);
-        let mut p = Problem::new(status, e.kind(), title, e.to_string());
+        let mut p = Problem::new(e.kind(), e.to_string());
         p.field = e.field().map(str::to_string);
         p.retry_after_s = e.retry_after().map(|d| d.as_secs().max(1));
         p
     }
 }
 
-impl IntoResponse for Problem {
-    fn into_response(self) -> Response {
+impl Problem {
+    /// The response: the document as the body, its status, `Content-Type`, `Retry-After`
+    /// (429) and `WWW-Authenticate` (401); the problem itself in the extensions.
+    fn into_http(self) -> axum::http::Response<bytes::Bytes> {
         let status = self.status_code();
-        let mut res = Response::new(self.body());
+        let mut res = axum::http::Response::new(self.body());
         *res.status_mut() = status;
         let h = res.headers_mut();
         h.insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
@@ -201,6 +171,20 @@ impl IntoResponse for Problem {
         res.extensions_mut().insert(self);
         res
     }
+}
+
+impl IntoResponse for Problem {
+    fn into_response(self) -> Response {
+        self.into_http().map(Body::from)
+    }
+}
+
+/// The REST answer to a request for `path` that failed with `e`: the
+/// [`crate::middleware::ErrorRenderers::http`] of the tower layer.
+pub fn render(path: &str, e: ServiceError) -> axum::http::Response<bytes::Bytes> {
+    let mut problem = Problem::from(e);
+    problem.instance = Some(path.to_string());
+    problem.into_http()
 }
 
 impl IntoResponse for ServiceError {
@@ -245,7 +229,7 @@ pub async fn problem_documents(req: Request, next: Next) -> Response {
         tracing::debug!(%method, path, status = problem.status, detail = %problem.detail, "request rejected");
     }
     parts.headers.remove(header::CONTENT_LENGTH);
-    let body = problem.body();
+    let body = Body::from(problem.body());
     parts.extensions.insert(problem);
     Response::from_parts(parts, body)
 }
@@ -309,7 +293,7 @@ mod tests {
             (ServiceError::internal("x"), 500),
         ];
         for (e, status) in cases {
-            let kind = e.kind();
+            let kind = e.kind().name();
             let detail = e.to_string();
             let field = e.field().map(str::to_string);
             let res = e.into_response();

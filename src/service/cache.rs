@@ -2,7 +2,8 @@
 //! (`--cache-bytes`). Concurrent requests for one uncached mesh parse it once (moka's
 //! single-flight `try_get_with`).
 
-use crate::mesh::Mesh;
+use super::types::MeshId;
+use graspd_core::mesh::Mesh;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
@@ -29,7 +30,7 @@ pub struct CacheStats {
 /// A bounded cache of parsed meshes by id.
 #[derive(Clone)]
 pub struct MeshCache {
-    cache: moka::future::Cache<String, Arc<Mesh>>,
+    cache: moka::future::Cache<MeshId, Arc<Mesh>>,
     stats: Arc<CacheStats>,
 }
 
@@ -38,7 +39,7 @@ impl MeshCache {
     pub fn new(max_bytes: u64) -> Self {
         let cache = moka::future::Cache::builder()
             .max_capacity(max_bytes)
-            .weigher(|_k: &String, m: &Arc<Mesh>| mesh_weight(m).min(u32::MAX as u64) as u32)
+            .weigher(|_k: &MeshId, m: &Arc<Mesh>| mesh_weight(m).min(u32::MAX as u64) as u32)
             .build();
         Self {
             cache,
@@ -58,7 +59,7 @@ impl MeshCache {
     }
 
     /// The cached mesh, or the result of `load` (run once however many callers wait).
-    pub async fn get_or_load<E, F>(&self, id: &str, load: F) -> Result<Arc<Mesh>, Arc<E>>
+    pub async fn get_or_load<E, F>(&self, id: &MeshId, load: F) -> Result<Arc<Mesh>, Arc<E>>
     where
         E: Send + Sync + 'static,
         F: std::future::Future<Output = Result<Arc<Mesh>, E>>,
@@ -68,16 +69,16 @@ impl MeshCache {
             return Ok(m);
         }
         self.stats.misses.fetch_add(1, Ordering::Relaxed);
-        self.cache.try_get_with(id.to_string(), load).await
+        self.cache.try_get_with(id.clone(), load).await
     }
 
     /// Puts a mesh parsed elsewhere (by an upload).
-    pub async fn insert(&self, id: &str, mesh: Arc<Mesh>) {
-        self.cache.insert(id.to_string(), mesh).await;
+    pub async fn insert(&self, id: &MeshId, mesh: Arc<Mesh>) {
+        self.cache.insert(id.clone(), mesh).await;
     }
 
     /// Drops a mesh.
-    pub async fn remove(&self, id: &str) {
+    pub async fn remove(&self, id: &MeshId) {
         self.cache.invalidate(id).await;
     }
 }

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 /// with [`ServiceError::TooLarge`] naming the limit (the field name here, which is also the
 /// name of the `graspd serve` flag) and the value, or [`ServiceError::InvalidArgument`]
 /// for a too-fine `d_theta`. The mesh caps (`max_mesh_bytes`, `max_triangles`) are in
-/// [`crate::mesh::MeshLimits`] (`ServiceConfig::mesh_limits`).
+/// [`graspd_core::mesh::MeshLimits`] (`ServiceConfig::mesh_limits`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RequestLimits {
     /// Monte Carlo samples of robust force closure (`settings.samples`, `score.samples`).
@@ -29,10 +29,9 @@ pub struct RequestLimits {
 impl Default for RequestLimits {
     fn default() -> Self {
         Self {
-            max_samples: crate::score::MAX_SAMPLES,
-            // The planner's own caps (`planner::request::MAX_CANDIDATES`, `MIN_D_THETA`).
-            max_candidates: 100_000,
-            min_d_theta: 1e-4,
+            max_samples: graspd_core::score::MAX_SAMPLES,
+            max_candidates: graspd_core::planner::MAX_CANDIDATES,
+            min_d_theta: graspd_core::planner::MIN_D_THETA,
             max_grasps_per_request: 10_000,
             max_json_bytes: 32 << 20,
             max_json_depth: 64,
@@ -76,14 +75,17 @@ impl RequestLimits {
     pub(crate) fn check_score_settings(
         &self,
         prefix: &str,
-        s: &crate::score::ScoreSettings,
+        s: &graspd_core::score::ScoreSettings,
     ) -> Result<(), ServiceError> {
         self.check_samples(s.samples)?;
         self.check_d_theta(&format!("{prefix}.approach_d_theta"), s.approach_d_theta)
     }
 
     /// Checks a plan request.
-    pub(crate) fn check_plan(&self, r: &crate::planner::PlanRequest) -> Result<(), ServiceError> {
+    pub(crate) fn check_plan(
+        &self,
+        r: &graspd_core::planner::PlanRequest,
+    ) -> Result<(), ServiceError> {
         if r.candidates > self.max_candidates {
             return Err(too_large(
                 "max_candidates",
@@ -129,49 +131,9 @@ impl RequestContext {
     }
 }
 
-/// Parses a `grpc-timeout` header value: at most 8 digits and a unit, `H` (hours), `M`
-/// (minutes), `S`, `m` (ms), `u` (µs) or `n` (ns).
-pub fn parse_grpc_timeout(v: &str) -> Option<Duration> {
-    if v.len() < 2 || v.len() > 9 || !v.is_ascii() {
-        return None;
-    }
-    let (digits, unit) = v.split_at(v.len() - 1);
-    if !digits.bytes().all(|b| b.is_ascii_digit()) {
-        return None;
-    }
-    let n: u64 = digits.parse().ok()?;
-    Some(match unit {
-        "H" => Duration::from_secs(n * 3600),
-        "M" => Duration::from_secs(n * 60),
-        "S" => Duration::from_secs(n),
-        "m" => Duration::from_millis(n),
-        "u" => Duration::from_micros(n),
-        "n" => Duration::from_nanos(n),
-        _ => return None,
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn grpc_timeouts() {
-        assert_eq!(parse_grpc_timeout("200m"), Some(Duration::from_millis(200)));
-        assert_eq!(parse_grpc_timeout("1H"), Some(Duration::from_secs(3600)));
-        assert_eq!(parse_grpc_timeout("2M"), Some(Duration::from_secs(120)));
-        assert_eq!(parse_grpc_timeout("3S"), Some(Duration::from_secs(3)));
-        assert_eq!(parse_grpc_timeout("5u"), Some(Duration::from_micros(5)));
-        assert_eq!(parse_grpc_timeout("7n"), Some(Duration::from_nanos(7)));
-        assert_eq!(
-            parse_grpc_timeout("99999999S"),
-            Some(Duration::from_secs(99_999_999))
-        );
-        assert_eq!(parse_grpc_timeout("123456789S"), None);
-        assert_eq!(parse_grpc_timeout("m"), None);
-        assert_eq!(parse_grpc_timeout("10x"), None);
-        assert_eq!(parse_grpc_timeout("-1S"), None);
-    }
 
     #[test]
     fn limits_name_themselves() {

@@ -3,29 +3,146 @@
 //! the proto's field names. Their `ToSchema` derives are the schemas of the REST adapter's
 //! OpenAPI document (utoipa describes types; it carries no transport).
 
-use crate::grasp::GraspSpec;
-use crate::gripper::Gripper;
-use crate::mesh::{MeshFormat, MeshReport, Units};
-use crate::planner::{EmptyReason, PlanStats, PlannedGrasp};
-use crate::score::{GraspScore, ScoreSettings};
+use graspd_core::grasp::GraspSpec;
+use graspd_core::gripper::Gripper;
+use graspd_core::mesh::{MeshFormat, MeshReport, Units};
+use graspd_core::planner::{EmptyReason, PlanStats, PlannedGrasp};
+use graspd_core::score::{GraspScore, ScoreSettings};
 use serde::{Deserialize, Serialize};
 
 /// A content address: the first 128 bits of BLAKE3 over the load options and the bytes, as
 /// 32 lowercase hex digits. The same bytes uploaded with the same options get the same id on
-/// every replica.
-pub type MeshId = String;
+/// every replica. Parsed once where a request names it ([`FromStr`]); every id the service
+/// and the stores handle is well formed.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub struct MeshId(String);
+
+impl MeshId {
+    /// The id as 32 lowercase hex digits.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+
+    /// The id of `digest` (its first 128 bits).
+    pub(crate) fn from_digest(digest: &blake3::Hash) -> Self {
+        Self(digest.to_hex()[..32].to_string())
+    }
+
+    /// Whether `s` is a well-formed id (32 lowercase hex digits).
+    pub fn is_valid(s: &str) -> bool {
+        s.len() == 32
+            && s.bytes()
+                .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+    }
+}
+
+/// A string that is not a [`MeshId`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0:?} is not a mesh id: ids are 32 lowercase hex digits, as returned by UploadMesh / POST /v1/meshes")]
+pub struct InvalidMeshId(pub String);
+
+impl From<InvalidMeshId> for super::ServiceError {
+    fn from(e: InvalidMeshId) -> Self {
+        Self::invalid("mesh_id", e.to_string())
+    }
+}
+
+impl std::str::FromStr for MeshId {
+    type Err = InvalidMeshId;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if Self::is_valid(s) {
+            Ok(Self(s.to_string()))
+        } else {
+            Err(InvalidMeshId(s.to_string()))
+        }
+    }
+}
+
+impl TryFrom<String> for MeshId {
+    type Error = InvalidMeshId;
+
+    fn try_from(s: String) -> Result<Self, Self::Error> {
+        if Self::is_valid(&s) {
+            Ok(Self(s))
+        } else {
+            Err(InvalidMeshId(s))
+        }
+    }
+}
+
+impl From<MeshId> for String {
+    fn from(id: MeshId) -> Self {
+        id.0
+    }
+}
+
+impl std::fmt::Display for MeshId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl AsRef<str> for MeshId {
+    fn as_ref(&self) -> &str {
+        &self.0
+    }
+}
+
+impl PartialEq<str> for MeshId {
+    fn eq(&self, other: &str) -> bool {
+        self.0 == other
+    }
+}
+
+impl PartialEq<&str> for MeshId {
+    fn eq(&self, other: &&str) -> bool {
+        self.0 == *other
+    }
+}
 
 /// What an upload says about its bytes (the first message of `UploadMesh`, or the query of
-/// `POST /v1/meshes`).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+/// `POST /v1/meshes`), parsed by the adapter ([`UploadMeta::parse`]).
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct UploadMeta {
     /// A display name, e.g. the file name; its extension breaks format-detection ties.
     pub name: Option<String>,
-    /// `obj`, `stl`, `ply` or `off`; detected from the content when absent or `auto`.
-    pub format: Option<String>,
-    /// Unit of the file's coordinates: `m` (default), `mm`, `cm` or `in`.
-    pub units: Option<String>,
+    /// The format; detected from the content when `None` (`auto`).
+    pub format: Option<MeshFormat>,
+    /// Unit of the file's coordinates (default metres).
+    pub units: Units,
+}
+
+impl UploadMeta {
+    /// The meta of an upload from the names a request gives: `format` a
+    /// [`MeshFormat`] name or `auto` (`None` or empty: auto), `units` a [`Units`] name
+    /// (`None` or empty: metres).
+    ///
+    /// # Errors
+    /// `InvalidArgument` on the field `format` or `units`, listing the accepted names.
+    pub fn parse(
+        name: Option<String>,
+        format: Option<&str>,
+        units: Option<&str>,
+    ) -> Result<Self, super::ServiceError> {
+        let format = match format {
+            Some(f) => MeshFormat::parse_or_auto(f)
+                .map_err(|e| super::ServiceError::invalid("format", format!("{e}, or auto")))?,
+            None => None,
+        };
+        let units = match units.map(str::trim).filter(|u| !u.is_empty()) {
+            Some(u) => u.parse().map_err(|e: graspd_core::mesh::MeshError| {
+                super::ServiceError::invalid("units", e.to_string())
+            })?,
+            None => Units::M,
+        };
+        Ok(Self {
+            name,
+            format,
+            units,
+        })
+    }
 }
 
 /// A stored mesh: its id, how it was read, and its report (SI units).
@@ -40,44 +157,16 @@ pub struct MeshInfo {
     pub id: MeshId,
     /// Display name given at upload ("" when none).
     pub name: String,
-    /// Format the bytes were read as (`obj`, `stl`, `ply`, `off`).
-    #[schema(example = "obj")]
-    pub format: String,
-    /// Unit the coordinates were converted from (`m`, `mm`, `cm`, `in`).
-    #[schema(example = "m")]
-    pub units: String,
+    /// Format the bytes were read as.
+    pub format: MeshFormat,
+    /// Unit the coordinates were converted from.
+    pub units: Units,
     /// Size of the uploaded bytes.
     pub size_bytes: u64,
     /// Upload time, milliseconds since the Unix epoch.
     pub created_unix_ms: u64,
     /// Triangles, watertightness, bounding box, volume, centre of mass, ... (m).
     pub report: MeshReport,
-}
-
-impl MeshInfo {
-    /// The format as the core's enum.
-    pub fn mesh_format(&self) -> Option<MeshFormat> {
-        parse_format(&self.format).ok().flatten()
-    }
-
-    /// The units as the core's enum.
-    pub fn mesh_units(&self) -> Units {
-        self.units.parse().unwrap_or_default()
-    }
-}
-
-/// Parses a format name: `None` for auto-detection.
-pub(crate) fn parse_format(s: &str) -> Result<Option<MeshFormat>, String> {
-    match s.trim().to_ascii_lowercase().as_str() {
-        "" | "auto" => Ok(None),
-        "obj" => Ok(Some(MeshFormat::Obj)),
-        "stl" => Ok(Some(MeshFormat::Stl)),
-        "ply" => Ok(Some(MeshFormat::Ply)),
-        "off" => Ok(Some(MeshFormat::Off)),
-        other => Err(format!(
-            "unknown format {other:?}: expected obj, stl, ply, off or auto"
-        )),
-    }
 }
 
 /// A page of meshes, ordered by id.
@@ -113,11 +202,20 @@ pub struct ScoreRequest {
     /// The mesh: required over gRPC; over REST the path names it, so omit it (or give "") or
     /// give the path's id.
     #[schema(value_type = String)]
-    pub mesh_id: MeshId,
+    #[serde(deserialize_with = "empty_as_none")]
+    pub mesh_id: Option<MeshId>,
     /// Grasps: two contacts (normals given or read from the mesh), or a tip pose (+ opening).
     pub grasps: Vec<GraspSpec>,
     /// Metrics and their parameters (every field optional).
     pub settings: ScoreSettings,
+}
+
+/// `deserialize_with` for an optional id that may also be given as `""` (none).
+fn empty_as_none<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<MeshId>, D::Error> {
+    match Option::<String>::deserialize(d)? {
+        Some(s) if !s.is_empty() => s.parse().map(Some).map_err(serde::de::Error::custom),
+        _ => Ok(None),
+    }
 }
 
 /// One grasp's result, tagged with its index in the request: `score` or `error`.
@@ -137,21 +235,20 @@ pub struct ScoreItem {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ItemError {
     /// Error kind (`invalid_argument`, `internal`, ...).
-    // The kinds are those of `ServiceError::kind`.
-    pub kind: String,
+    pub kind: super::ErrorKind,
     /// The offending field, as a JSON path (`grasps[3]`).
     pub field: String,
     /// What is wrong.
     pub message: String,
 }
 
-/// A plan request on a stored mesh: the planner's own [`crate::planner::PlanRequest`].
+/// A plan request on a stored mesh: the planner's own [`graspd_core::planner::PlanRequest`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanCall {
     /// The mesh.
     pub mesh_id: MeshId,
     /// The plan parameters.
-    pub request: crate::planner::PlanRequest,
+    pub request: graspd_core::planner::PlanRequest,
 }
 
 /// One line of a plan stream, tagged by `event`: `progress` (coalesced: a slow reader sees
@@ -162,7 +259,7 @@ pub enum PlanStreamEvent {
     /// Progress of a phase.
     Progress {
         /// Phase name (`sampled`, `scored`, `approach_searched`).
-        phase: crate::planner::PlanPhase,
+        phase: graspd_core::planner::PlanPhase,
         /// Items done.
         done: usize,
         /// Items planned for the phase.

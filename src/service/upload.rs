@@ -3,17 +3,17 @@
 //! load options and the hash, parse once on the compute pool to validate the mesh and compute
 //! its report, then commit to the store and warm the cache.
 
-use super::types::{parse_format, MeshInfo, UploadMeta};
+use super::types::{MeshId, MeshInfo, UploadMeta};
 use super::{RequestContext, Service, ServiceError};
-use crate::mesh::{LoadOptions, Mesh, MeshFormat, Units};
 use bytes::Bytes;
 use futures::{Stream, StreamExt};
+use graspd_core::mesh::{LoadOptions, Mesh, MeshFormat, Units};
 use std::sync::Arc;
 use tokio::io::AsyncWriteExt;
 
 /// The content address of bytes read with `format` and `units`: the first 128 bits of
 /// BLAKE3 over a versioned header of the options and the BLAKE3 hash of the bytes.
-pub fn mesh_id(content_hash: &blake3::Hash, format: MeshFormat, units: Units) -> String {
+pub fn mesh_id(content_hash: &blake3::Hash, format: MeshFormat, units: Units) -> MeshId {
     let mut h = blake3::Hasher::new();
     h.update(b"graspd.mesh.v1\n");
     h.update(format.extension().as_bytes());
@@ -21,7 +21,7 @@ pub fn mesh_id(content_hash: &blake3::Hash, format: MeshFormat, units: Units) ->
     h.update(units.name().as_bytes());
     h.update(b"\n");
     h.update(content_hash.as_bytes());
-    h.finalize().to_hex()[..32].to_string()
+    MeshId::from_digest(&h.finalize())
 }
 
 /// Removes a staging file when dropped unless it was committed.
@@ -59,19 +59,7 @@ impl Service {
     {
         let start = std::time::Instant::now();
         let deadline = self.deadline(ctx);
-        let explicit = match meta.format.as_deref() {
-            Some(f) => parse_format(f).map_err(|m| ServiceError::invalid("format", m))?,
-            None => None,
-        };
-        let units: Units = match meta.units.as_deref() {
-            Some(u) if !u.trim().is_empty() => u.parse().map_err(|_| {
-                ServiceError::invalid(
-                    "units",
-                    format!("unknown unit {u:?}: expected m, mm, cm or in"),
-                )
-            })?,
-            _ => Units::M,
-        };
+        let (explicit, units) = (meta.format, meta.units);
         if let Some(n) = &meta.name {
             if n.len() > 255 || n.chars().any(char::is_control) {
                 return Err(ServiceError::invalid(
@@ -161,8 +149,8 @@ impl Service {
         let info = MeshInfo {
             id: id.clone(),
             name: meta.name.unwrap_or_default(),
-            format: format.extension().to_string(),
-            units: units.name().to_string(),
+            format,
+            units,
             size_bytes,
             created_unix_ms: now_ms(),
             report: mesh.report().clone(),

@@ -1,13 +1,13 @@
 //! Shared test fixtures: generated meshes and grasps (no files from ../shared).
 #![allow(dead_code)]
 
-use graspd::contact::Contact;
-use graspd::forces::ForceProblem;
-use graspd::friction_cone::FrictionCone;
-use graspd::grasp::{Grasp, NormalsFrom};
-use graspd::grasp_map::GraspMap;
-use graspd::mesh::{Mesh, RepairOptions};
-use graspd::shapes;
+use graspd_core::grasp::{Grasp, NormalsFrom};
+use graspd_core::mechanics::contact::Contact;
+use graspd_core::mechanics::forces::ForceProblem;
+use graspd_core::mechanics::friction_cone::FrictionCone;
+use graspd_core::mechanics::grasp_map::GraspMap;
+use graspd_core::mesh::{Mesh, RepairOptions};
+use graspd_core::shapes;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 /// A 5 x 4 x 6 cm box standing on z = 0.
@@ -48,7 +48,10 @@ pub fn grasp(a: [f64; 3], na: [f64; 3], b: [f64; 3], nb: [f64; 3]) -> Grasp {
         Contact::new(Point3::from(b), Vector3::from(nb)),
     ];
     Grasp {
-        tip_pose: graspd::grasp::tip_pose_from_contacts(&contacts[0].point, &contacts[1].point),
+        tip_pose: graspd_core::grasp::tip_pose_from_contacts(
+            &contacts[0].point,
+            &contacts[1].point,
+        ),
         opening: (contacts[1].point - contacts[0].point).norm() + 0.01,
         contacts,
         normals_from: NormalsFrom::Input,

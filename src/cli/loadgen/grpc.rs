@@ -214,7 +214,7 @@ impl GrpcTarget {
             candidates: Some(w.plan.candidates),
             top: Some(w.plan.top),
             seed: Some(w.plan.seed),
-            // The planner's default metrics (graspd::planner::PLAN_METRICS) with the samples.
+            // The planner's default metrics (graspd_core::planner::PLAN_METRICS) with the samples.
             score: Some(proto::ScoreSettings {
                 samples: Some(w.plan.samples),
                 ..Default::default()

@@ -94,7 +94,7 @@ pub fn plan_body(w: &Workload) -> Value {
         "candidates": w.plan.candidates,
         "top": w.plan.top,
         "seed": w.plan.seed,
-        // The planner's default metrics (graspd::planner::PLAN_METRICS) with the samples.
+        // The planner's default metrics (graspd_core::planner::PLAN_METRICS) with the samples.
         "score": {"samples": w.plan.samples}
     })
 }

@@ -1,8 +1,8 @@
 //! What the load generator sends: the operations and their mix, the generated meshes, the
 //! score grasps and plan settings, and the distinct mesh files of the upload operation.
 
-use graspd::mesh::{write_obj, RawMesh};
-use graspd::shapes;
+use graspd_core::mesh::{write_obj, RawMesh};
+use graspd_core::shapes;
 use nalgebra::Vector3;
 use rand::Rng;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -188,7 +188,7 @@ pub fn obj_bytes(raw: &RawMesh) -> Vec<u8> {
     out
 }
 
-/// A sample object of `graspd::shapes` (`box`, `pawn`, ...) as an OBJ file.
+/// A sample object of `graspd_core::shapes` (`box`, `pawn`, ...) as an OBJ file.
 pub fn sample_file(name: &str) -> MeshFile {
     let raw = shapes::sample_objects()
         .into_iter()

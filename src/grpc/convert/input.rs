@@ -1,23 +1,24 @@
 //! Requests: proto → service (meshes, grippers, score settings, grasps).
 
 use super::{enum_value, fixed, join, points};
-use crate::contact::ContactModel;
-use crate::friction_cone::ConeKind;
-use crate::grasp::GraspSpec;
-use crate::gripper::{gripper_from_value, Gripper};
 use crate::grpc::proto;
-use crate::metrics::RobustMode;
-use crate::score::{Frame, Metric, ScoreSettings};
-use crate::service::{ListMeshesRequest, ScoreRequest, ServiceError, UploadMeta};
+use crate::service::{ListMeshesRequest, MeshId, ScoreRequest, ServiceError, UploadMeta};
+use graspd_core::grasp::GraspSpec;
+use graspd_core::gripper::{Gripper, GripperChoice, GripperError, GripperPatch};
+use graspd_core::mechanics::contact::ContactModel;
+use graspd_core::mechanics::friction_cone::ConeKind;
+use graspd_core::metrics::RobustMode;
+use graspd_core::score::{Frame, Metric, ScoreSettings};
 
 /// The upload header: empty strings are "not given".
-pub fn upload_meta(h: proto::UploadMeshHeader) -> UploadMeta {
+pub fn upload_meta(h: proto::UploadMeshHeader) -> Result<UploadMeta, ServiceError> {
     let given = |s: String| Some(s).filter(|s| !s.is_empty());
-    UploadMeta {
-        name: given(h.name),
-        format: given(h.format),
-        units: given(h.units),
-    }
+    UploadMeta::parse(given(h.name), Some(&h.format), Some(&h.units))
+}
+
+/// A mesh id field.
+pub fn mesh_id(id: &str) -> Result<MeshId, ServiceError> {
+    Ok(id.parse()?)
 }
 
 /// `ListMeshes` paging: an empty token is the first page.
@@ -29,38 +30,33 @@ pub fn list_request(r: proto::ListMeshesRequest) -> ListMeshesRequest {
     }
 }
 
-/// A gripper: the present fields as a JSON object, read by [`gripper_from_value`] (a preset
-/// name alone is the preset; a preset name with fields overrides them; otherwise every
-/// dimension must be given). Not validated here: the core validates requests.
+/// A gripper: the present fields make a [`GripperChoice`] (a preset name alone is the
+/// preset; a preset name with fields overrides them; otherwise every dimension must be
+/// given), resolved and validated by the core; a bad dimension is named as `PATH.FIELD`.
 pub fn gripper(g: proto::Gripper, path: &str) -> Result<Gripper, ServiceError> {
-    let dims = [
-        ("min_opening", g.min_opening),
-        ("max_opening", g.max_opening),
-        ("finger_length", g.finger_length),
-        ("finger_width", g.finger_width),
-        ("finger_thickness", g.finger_thickness),
-        ("palm_width", g.palm_width),
-        ("palm_thickness", g.palm_thickness),
-        ("palm_depth", g.palm_depth),
-        ("contact_depth", g.contact_depth),
-        ("pregrasp_clearance", g.pregrasp_clearance),
-        ("max_grip_force", g.max_grip_force),
-    ];
-    let mut obj = serde_json::Map::new();
-    if !g.name.is_empty() {
-        obj.insert("name".into(), g.name.into());
-    }
-    for (key, v) in dims {
-        let Some(v) = v else { continue };
-        let n = serde_json::Number::from_f64(v).ok_or_else(|| {
-            ServiceError::invalid(
-                join(path, key),
-                format!("must be a finite number (m, or N for max_grip_force), got {v}"),
-            )
-        })?;
-        obj.insert(key.into(), n.into());
-    }
-    gripper_from_value(serde_json::Value::Object(obj)).map_err(|m| ServiceError::invalid(path, m))
+    let fields = GripperPatch {
+        name: Some(g.name).filter(|n| !n.is_empty()),
+        min_opening: g.min_opening,
+        max_opening: g.max_opening,
+        finger_length: g.finger_length,
+        finger_width: g.finger_width,
+        finger_thickness: g.finger_thickness,
+        palm_width: g.palm_width,
+        palm_thickness: g.palm_thickness,
+        palm_depth: g.palm_depth,
+        contact_depth: g.contact_depth,
+        pregrasp_clearance: g.pregrasp_clearance,
+        max_grip_force: g.max_grip_force,
+    };
+    let invalid = |e: GripperError| match e.field() {
+        Some(f) => ServiceError::invalid(join(path, f), e.to_string()),
+        None => ServiceError::invalid(path, e.to_string()),
+    };
+    let g = GripperChoice::from_fields(fields)
+        .and_then(GripperChoice::resolve)
+        .map_err(invalid)?;
+    g.validate().map_err(invalid)?;
+    Ok(g)
 }
 
 /// A metric; `METRIC_UNSPECIFIED` is `None` (the default).
@@ -205,7 +201,7 @@ pub fn score_request(r: proto::ScoreGraspsRequest) -> Result<ScoreRequest, Servi
         .map(|(i, g)| grasp_spec(g, &format!("grasps[{i}]")))
         .collect::<Result<_, _>>()?;
     Ok(ScoreRequest {
-        mesh_id: r.mesh_id,
+        mesh_id: Some(mesh_id(&r.mesh_id)?),
         grasps,
         settings: score_settings(r.settings, ScoreSettings::default(), "settings")?,
     })

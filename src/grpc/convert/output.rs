@@ -1,24 +1,24 @@
 //! Responses: service → proto (infallible).
 
 use super::flat;
-use crate::grasp::NormalsFrom;
-use crate::gripper::{Collision, Gripper, Obstacle, Part};
 use crate::grpc::proto;
-use crate::mesh::MeshReport;
-use crate::metrics::{
+use crate::service::{ItemError, MeshInfo, MeshPage, PlanStreamEvent, PlanSummary, ScoreItem};
+use graspd_core::grasp::NormalsFrom;
+use graspd_core::gripper::{Collision, Gripper, Obstacle, Part};
+use graspd_core::mesh::MeshReport;
+use graspd_core::metrics::{
     ClosureFailure, ExactFerrariCanny, GravityResistance, RobustForceClosure, RobustMode,
 };
-use crate::planner::{EmptyReason, PlanPhase, PlanStats, PlannedGrasp};
-use crate::score::{ClosureOut, GraspScore};
-use crate::service::{ItemError, MeshInfo, MeshPage, PlanStreamEvent, PlanSummary, ScoreItem};
+use graspd_core::planner::{EmptyReason, PlanPhase, PlanStats, PlannedGrasp};
+use graspd_core::score::{ClosureOut, GraspScore};
 
 /// A stored mesh.
 pub fn mesh(m: MeshInfo) -> proto::Mesh {
     proto::Mesh {
-        id: m.id,
+        id: m.id.into(),
         name: m.name,
-        format: m.format,
-        units: m.units,
+        format: m.format.name().to_string(),
+        units: m.units.name().to_string(),
         size_bytes: m.size_bytes,
         created_unix_ms: m.created_unix_ms,
         report: Some(report(m.report)),
@@ -219,7 +219,7 @@ pub fn grasp_score(s: GraspScore) -> proto::GraspScore {
 
 fn item_error(e: ItemError) -> proto::ItemError {
     proto::ItemError {
-        kind: e.kind,
+        kind: e.kind.name().to_string(),
         field: e.field,
         message: e.message,
     }

@@ -2,10 +2,10 @@
 
 use super::input::{gripper, metric, score_settings};
 use super::{enum_value, required};
-use crate::approach::ApproachCone;
 use crate::grpc::proto;
-use crate::planner::{PlanRequest, SamplerKind, SupportPlaneSpec};
 use crate::service::{PlanCall, ServiceError};
+use graspd_core::gripper::approach::ApproachCone;
+use graspd_core::planner::{PlanRequest, SamplerKind, SupportPlaneSpec};
 
 fn sampler(v: i32) -> Result<Option<SamplerKind>, ServiceError> {
     use proto::SamplerKind as P;
@@ -71,7 +71,7 @@ pub fn plan_call(r: proto::PlanGraspsRequest) -> Result<PlanCall, ServiceError> 
     q.nms_angle = r.nms_angle.unwrap_or(q.nms_angle);
     q.score = score_settings(r.score, q.score, "score")?;
     Ok(PlanCall {
-        mesh_id: r.mesh_id,
+        mesh_id: super::input::mesh_id(&r.mesh_id)?,
         request: q,
     })
 }
@@ -82,9 +82,18 @@ mod tests {
 
     #[test]
     fn defaults_and_overrides() {
-        let c = plan_call(proto::PlanGraspsRequest::default()).unwrap();
-        assert_eq!(c.request, PlanRequest::default());
+        let id = "0123456789abcdef0123456789abcdef".to_string();
         let c = plan_call(proto::PlanGraspsRequest {
+            mesh_id: id.clone(),
+            ..Default::default()
+        })
+        .unwrap();
+        assert_eq!(c.request, PlanRequest::default());
+        assert_eq!(c.mesh_id, id.as_str());
+        let e = plan_call(proto::PlanGraspsRequest::default()).unwrap_err();
+        assert_eq!(e.field(), Some("mesh_id"));
+        let c = plan_call(proto::PlanGraspsRequest {
+            mesh_id: id.clone(),
             candidates: Some(200),
             sampler: proto::SamplerKind::UniformPairs as i32,
             support_plane: Some(proto::SupportPlane {

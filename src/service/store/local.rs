@@ -1,6 +1,6 @@
 //! The local-directory backend of the mesh store.
 
-use super::{valid_id, MeshStore, StoreError};
+use super::{MeshStore, StoreError};
 use crate::service::types::{MeshId, MeshInfo};
 use async_trait::async_trait;
 use std::io::Write;
@@ -48,7 +48,7 @@ impl LocalStore {
                 continue;
             };
             match ext {
-                "json" if valid_id(stem) => {
+                "json" if MeshId::is_valid(stem) => {
                     let text = std::fs::read(&path)
                         .map_err(|e| err(format!("{}: {e}", path.display())))?;
                     match serde_json::from_slice::<MeshInfo>(&text) {
@@ -62,15 +62,15 @@ impl LocalStore {
                         }
                     }
                 }
-                "mesh" => bins.push((stem.to_string(), path.clone())),
+                "mesh" => bins.push((stem.parse::<MeshId>().ok(), path.clone())),
                 "tmp" => {
                     let _ = std::fs::remove_file(&path);
                 }
                 _ => {}
             }
         }
-        for (stem, path) in bins {
-            if !index.contains_key(&stem) {
+        for (id, path) in bins {
+            if !id.is_some_and(|id| index.contains_key(&id)) {
                 tracing::warn!(path = %path.display(), "removing mesh bytes without a committed record");
                 let _ = std::fs::remove_file(path);
             }
@@ -151,15 +151,19 @@ impl MeshStore for LocalStore {
         Ok(())
     }
 
-    async fn info(&self, id: &str) -> Result<Option<MeshInfo>, StoreError> {
+    async fn info(&self, id: &MeshId) -> Result<Option<MeshInfo>, StoreError> {
         Ok(self.index.read().expect("index lock").get(id).cloned())
     }
 
-    async fn list(&self, after: Option<&str>, limit: usize) -> Result<Vec<MeshInfo>, StoreError> {
+    async fn list(
+        &self,
+        after: Option<&MeshId>,
+        limit: usize,
+    ) -> Result<Vec<MeshInfo>, StoreError> {
         use std::ops::Bound;
         let index = self.index.read().expect("index lock");
         let lower = match after {
-            Some(a) => Bound::Excluded(a.to_string()),
+            Some(a) => Bound::Excluded(a.clone()),
             None => Bound::Unbounded,
         };
         Ok(index
@@ -169,7 +173,7 @@ impl MeshStore for LocalStore {
             .collect())
     }
 
-    async fn read(&self, id: &str) -> Result<Option<Vec<u8>>, StoreError> {
+    async fn read(&self, id: &MeshId) -> Result<Option<Vec<u8>>, StoreError> {
         if !self.index.read().expect("index lock").contains_key(id) {
             return Ok(None);
         }
@@ -181,7 +185,7 @@ impl MeshStore for LocalStore {
         }
     }
 
-    async fn delete(&self, id: &str) -> Result<bool, StoreError> {
+    async fn delete(&self, id: &MeshId) -> Result<bool, StoreError> {
         if self.index.write().expect("index lock").remove(id).is_none() {
             return Ok(false);
         }

@@ -16,7 +16,7 @@ pub use object::{ObjectMeshStore, ObjectStoreOptions};
 pub use spec::StoreSpec;
 
 use super::error::ServiceError;
-use super::types::MeshInfo;
+use super::types::{MeshId, MeshInfo};
 use async_trait::async_trait;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -51,23 +51,16 @@ pub trait MeshStore: Send + Sync + 'static {
     /// into place or removed). Idempotent.
     async fn put(&self, staged: &Path, info: &MeshInfo) -> Result<(), StoreError>;
     /// The metadata of a mesh, if stored.
-    async fn info(&self, id: &str) -> Result<Option<MeshInfo>, StoreError>;
+    async fn info(&self, id: &MeshId) -> Result<Option<MeshInfo>, StoreError>;
     /// Up to `limit` meshes with ids after `after`, in id order.
-    async fn list(&self, after: Option<&str>, limit: usize) -> Result<Vec<MeshInfo>, StoreError>;
+    async fn list(&self, after: Option<&MeshId>, limit: usize)
+        -> Result<Vec<MeshInfo>, StoreError>;
     /// The stored bytes of a mesh, if stored.
-    async fn read(&self, id: &str) -> Result<Option<Vec<u8>>, StoreError>;
+    async fn read(&self, id: &MeshId) -> Result<Option<Vec<u8>>, StoreError>;
     /// Deletes a mesh; whether it existed.
-    async fn delete(&self, id: &str) -> Result<bool, StoreError>;
+    async fn delete(&self, id: &MeshId) -> Result<bool, StoreError>;
     /// Number of meshes and their total bytes.
     async fn usage(&self) -> Result<(u64, u64), StoreError>;
-}
-
-/// Whether `id` is a well-formed content address (32 lowercase hex digits).
-pub fn valid_id(id: &str) -> bool {
-    id.len() == 32
-        && id
-            .bytes()
-            .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
 }
 
 /// Opens the store that `spec` names. A local directory is created and scanned; an object

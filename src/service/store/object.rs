@@ -9,7 +9,8 @@
 //! the same mesh overwrites with the same content. Nothing is cached here: the service's
 //! parsed-mesh cache sits above the store.
 
-use super::{valid_id, MeshStore, StoreError};
+use super::{MeshStore, StoreError};
+use crate::service::types::MeshId;
 use crate::service::types::MeshInfo;
 use async_trait::async_trait;
 use futures::{StreamExt, TryStreamExt};
@@ -109,7 +110,7 @@ impl ObjectMeshStore {
             .map_err(|e| self.error("cannot list the bucket", e))
     }
 
-    fn key(&self, id: &str, ext: &str) -> ObjectPath {
+    fn key(&self, id: &MeshId, ext: &str) -> ObjectPath {
         self.prefix.clone().join(format!("{id}.{ext}"))
     }
 
@@ -140,11 +141,11 @@ impl ObjectMeshStore {
         }
     }
 
-    fn parse_record(&self, id: &str, bytes: &[u8]) -> Option<MeshInfo> {
+    fn parse_record(&self, id: &MeshId, bytes: &[u8]) -> Option<MeshInfo> {
         match serde_json::from_slice::<MeshInfo>(bytes) {
-            Ok(info) if info.id == id => Some(info),
+            Ok(info) if info.id == *id => Some(info),
             _ => {
-                tracing::warn!(store = %self.url, mesh_id = id, "ignoring an unreadable or mismatched mesh record");
+                tracing::warn!(store = %self.url, mesh_id = %id, "ignoring an unreadable or mismatched mesh record");
                 None
             }
         }
@@ -152,13 +153,13 @@ impl ObjectMeshStore {
 
     /// The stem of `location` if it is `<prefix>/<id>.<ext>` with a valid id (directly under
     /// the prefix: a deeper prefix is another store's namespace).
-    fn id_of<'a>(&self, location: &'a ObjectPath, ext: &str) -> Option<&'a str> {
+    fn id_of(&self, location: &ObjectPath, ext: &str) -> Option<MeshId> {
         if location.parts().count() != self.prefix.parts().count() + 1 {
             return None;
         }
         let name = location.filename()?;
         let stem = name.strip_suffix(ext)?.strip_suffix('.')?;
-        valid_id(stem).then_some(stem)
+        stem.parse().ok()
     }
 }
 
@@ -289,7 +290,7 @@ impl MeshStore for ObjectMeshStore {
         Ok(())
     }
 
-    async fn info(&self, id: &str) -> Result<Option<MeshInfo>, StoreError> {
+    async fn info(&self, id: &MeshId) -> Result<Option<MeshInfo>, StoreError> {
         let what = format!("cannot read the record of mesh {id}");
         Ok(self
             .get(&self.key(id, "json"), &what)
@@ -297,7 +298,11 @@ impl MeshStore for ObjectMeshStore {
             .and_then(|b| self.parse_record(id, &b)))
     }
 
-    async fn list(&self, after: Option<&str>, limit: usize) -> Result<Vec<MeshInfo>, StoreError> {
+    async fn list(
+        &self,
+        after: Option<&MeshId>,
+        limit: usize,
+    ) -> Result<Vec<MeshInfo>, StoreError> {
         // `<id>.json` sorts before `<id>.mesh`, and every key of a later id after both.
         let offset = after.map(|a| self.key(a, "mesh"));
         let listing = match &offset {
@@ -324,7 +329,7 @@ impl MeshStore for ObjectMeshStore {
                     continue;
                 }
                 if let Some(id) = self.id_of(&meta.location, "json") {
-                    ids.push(id.to_string());
+                    ids.push(id);
                 }
             }
             let infos: Vec<Option<MeshInfo>> = futures::stream::iter(ids)
@@ -337,7 +342,7 @@ impl MeshStore for ObjectMeshStore {
         Ok(out)
     }
 
-    async fn read(&self, id: &str) -> Result<Option<Vec<u8>>, StoreError> {
+    async fn read(&self, id: &MeshId) -> Result<Option<Vec<u8>>, StoreError> {
         let what = format!("cannot read mesh {id}");
         Ok(self
             .get(&self.key(id, "mesh"), &what)
@@ -345,7 +350,7 @@ impl MeshStore for ObjectMeshStore {
             .map(|b| b.to_vec()))
     }
 
-    async fn delete(&self, id: &str) -> Result<bool, StoreError> {
+    async fn delete(&self, id: &MeshId) -> Result<bool, StoreError> {
         let what = format!("cannot delete mesh {id}");
         let record = self.key(id, "json");
         match self.store.head(&record).await {
@@ -400,12 +405,12 @@ impl MeshStore for ObjectMeshStore {
 mod tests {
     use super::*;
 
-    fn info(id: &str, report: &crate::mesh::MeshReport) -> MeshInfo {
+    fn info(id: &str, report: &graspd_core::mesh::MeshReport) -> MeshInfo {
         MeshInfo {
-            id: id.to_string(),
+            id: id.parse().unwrap(),
             name: "t.stl".into(),
-            format: "stl".into(),
-            units: "m".into(),
+            format: graspd_core::mesh::MeshFormat::Stl,
+            units: graspd_core::mesh::Units::M,
             size_bytes: 3,
             created_unix_ms: 0,
             report: report.clone(),
@@ -423,19 +428,23 @@ mod tests {
         )
         .unwrap();
         s.probe().await.unwrap();
-        let mesh = crate::mesh::Mesh::from_raw(
-            crate::shapes::box_mesh(nalgebra::Vector3::new(0.1, 0.1, 0.1)),
+        let mesh = graspd_core::mesh::Mesh::from_raw(
+            graspd_core::shapes::box_mesh(nalgebra::Vector3::new(0.1, 0.1, 0.1)),
             &Default::default(),
         )
         .unwrap();
-        let ids: Vec<String> = (0..5).map(|i| format!("{i:032x}")).collect();
+        let ids: Vec<MeshId> = (0..5)
+            .map(|i| format!("{i:032x}").parse().unwrap())
+            .collect();
         for id in ids.iter().rev() {
             let staged = tmp.path().join(format!("{id}.tmp"));
             std::fs::write(&staged, b"abc").unwrap();
-            s.put(&staged, &info(id, mesh.report())).await.unwrap();
+            s.put(&staged, &info(id.as_str(), mesh.report()))
+                .await
+                .unwrap();
             assert!(!staged.exists(), "put consumes the staged file");
         }
-        let all: Vec<String> = s
+        let all: Vec<MeshId> = s
             .list(None, 10)
             .await
             .unwrap()
@@ -443,7 +452,7 @@ mod tests {
             .map(|i| i.id)
             .collect();
         assert_eq!(all, ids);
-        let page: Vec<String> = s
+        let page: Vec<MeshId> = s
             .list(Some(&ids[1]), 2)
             .await
             .unwrap()

@@ -1,0 +1,505 @@
+//! Scoring grasps: one request type and one function that computes the requested metrics for
+//! a grasp on a mesh. The CLI (and the service) are thin adapters over [`score_grasp`].
+
+use crate::grasp::{pose_to_matrix, Grasp, GraspError, GraspSpec, NormalsFrom};
+use crate::gripper::approach::{check_pose, ApproachParams, PoseCheck};
+use crate::gripper::{Gripper, SupportPlane};
+use crate::mechanics::contact::ContactModel;
+use crate::mechanics::forces::ForceProblem;
+use crate::mechanics::friction_cone::{ConeKind, FrictionCone};
+use crate::mechanics::grasp_map::GraspMap;
+use crate::mesh::Mesh;
+use crate::metrics::{
+    ferrari_canny_exact, ferrari_canny_sampled, force_closure, gravity_resistance, line_test,
+    robust_force_closure, ClosureFailure, ExactFerrariCanny, GravityResistance, RobustForceClosure,
+    RobustMode, RobustParams,
+};
+use nalgebra::{Point3, Vector3};
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// A grasp quality metric.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum Metric {
+    /// Two-contact line test and the general LP test.
+    ForceClosure,
+    /// Least contact force holding the object against gravity (N; lower is better).
+    GravityResistance,
+    /// Sampled Ferrari-Canny, the report's (1/N; higher is better).
+    FerrariCanny,
+    /// Exact Ferrari-Canny, certified branch and bound (1/N; higher is better).
+    FerrariCannyExact,
+    /// Robust force closure probability (higher is better).
+    RobustForceClosure,
+}
+
+impl Metric {
+    /// Every metric.
+    pub const ALL: [Metric; 5] = [
+        Metric::ForceClosure,
+        Metric::GravityResistance,
+        Metric::FerrariCanny,
+        Metric::FerrariCannyExact,
+        Metric::RobustForceClosure,
+    ];
+
+    /// The snake_case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::ForceClosure => "force_closure",
+            Self::GravityResistance => "gravity_resistance",
+            Self::FerrariCanny => "ferrari_canny",
+            Self::FerrariCannyExact => "ferrari_canny_exact",
+            Self::RobustForceClosure => "robust_force_closure",
+        }
+    }
+}
+
+impl std::str::FromStr for Metric {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Metric::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown metric {s:?}: expected one of {}",
+                    Metric::ALL.map(|m| m.name()).join(", ")
+                )
+            })
+    }
+}
+
+/// Where torques are taken about and where gravity acts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum Frame {
+    /// The mesh's centre of mass (default: metrics are then invariant under rigid motion).
+    #[default]
+    CenterOfMass,
+    /// The mesh's origin (the report's reading: gravity at the origin, torques about it).
+    Origin,
+}
+
+impl std::str::FromStr for Frame {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "com" | "center_of_mass" => Ok(Self::CenterOfMass),
+            "origin" => Ok(Self::Origin),
+            _ => Err(format!("unknown frame {s:?}: expected com or origin")),
+        }
+    }
+}
+
+/// Settings of a score request (SI units). Defaults are the report's constants, with
+/// g = 9.81 m/s² and the centre-of-mass frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(default, deny_unknown_fields)]
+#[cfg_attr(feature = "openapi", schema(default))]
+pub struct ScoreSettings {
+    /// Metrics to compute.
+    pub metrics: Vec<Metric>,
+    /// Friction coefficient.
+    pub mu: f64,
+    /// Torsional friction coefficient (m).
+    pub gamma: f64,
+    /// Pyramid edges.
+    pub num_facets: usize,
+    /// Pyramid or exact cone.
+    pub cone: ConeKind,
+    /// Contact model.
+    pub contact_model: ContactModel,
+    /// Object mass (kg).
+    pub mass: f64,
+    /// Gravitational acceleration (m/s²).
+    pub g: f64,
+    /// Gravity direction in the object frame (unit; default -z).
+    pub gravity_direction: [f64; 3],
+    /// Torque reference and gravity's point of action.
+    pub frame: Frame,
+    /// Monte Carlo samples (Ferrari-Canny and robust force closure).
+    pub samples: usize,
+    /// Robust force closure translation noise (m).
+    pub sigma: f64,
+    /// Robust force closure rotation noise, pose mode (rad).
+    pub rotation_sigma: f64,
+    /// Robust force closure mode.
+    pub rfc_mode: RobustMode,
+    /// Seed of every Monte Carlo metric.
+    pub seed: u64,
+    /// Relative tolerance of exact Ferrari-Canny.
+    pub exact_tolerance: f64,
+    /// Gripper force limit (N) for `gravity.holds`.
+    pub grip_force_limit: Option<f64>,
+    /// Opening (m) for tip-pose grasps without one.
+    pub default_opening: f64,
+    /// When given, each grasp's tip pose is checked for collision with this gripper, and
+    /// the collision-free run of approach angles around it is measured.
+    #[cfg_attr(feature = "openapi", schema(schema_with = crate::schema::optional_gripper_choice))]
+    #[serde(deserialize_with = "crate::gripper::deserialize_opt_gripper")]
+    pub gripper: Option<Gripper>,
+    /// Approach path checked behind the pose (m).
+    pub standoff: f64,
+    /// Approach ring step for the clearance margin (rad).
+    pub approach_d_theta: f64,
+}
+
+impl Default for ScoreSettings {
+    fn default() -> Self {
+        let c = FrictionCone::default();
+        Self {
+            metrics: Metric::ALL.to_vec(),
+            mu: c.mu,
+            gamma: c.gamma,
+            num_facets: c.num_facets,
+            cone: c.kind,
+            contact_model: c.model,
+            mass: 0.25,
+            g: 9.81,
+            gravity_direction: [0.0, 0.0, -1.0],
+            frame: Frame::CenterOfMass,
+            samples: 1000,
+            sigma: 0.005,
+            rotation_sigma: 0.05,
+            rfc_mode: RobustMode::Contacts,
+            seed: 0,
+            exact_tolerance: 1e-3,
+            grip_force_limit: Some(40.0),
+            default_opening: 0.075,
+            gripper: None,
+            standoff: 0.05,
+            approach_d_theta: 0.001,
+        }
+    }
+}
+
+/// Force problems the exact Ferrari-Canny search may solve per grasp (about 0.5 s); past it
+/// the result carries its bounds with `certified: false`.
+pub const EXACT_FC_BUDGET: usize = 50_000;
+
+/// Hard caps on request sizes.
+pub const MAX_SAMPLES: usize = 1_000_000;
+
+/// Why score settings are unusable.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SettingsError {
+    /// A parameter is out of range; says which and why.
+    #[error("{field}: {message}")]
+    Invalid {
+        /// Parameter name.
+        field: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+fn invalid(field: &'static str, message: impl Into<String>) -> SettingsError {
+    SettingsError::Invalid {
+        field,
+        message: message.into(),
+    }
+}
+
+impl ScoreSettings {
+    /// The friction cone these settings describe.
+    pub fn friction_cone(&self) -> FrictionCone {
+        FrictionCone {
+            mu: self.mu,
+            gamma: self.gamma,
+            num_facets: self.num_facets,
+            kind: self.cone,
+            model: self.contact_model,
+        }
+    }
+
+    /// The robust force closure parameters these settings describe.
+    pub fn robust_params(&self) -> RobustParams {
+        RobustParams {
+            samples: self.samples,
+            sigma: self.sigma,
+            rotation_sigma: self.rotation_sigma,
+            mode: self.rfc_mode,
+            snap: true,
+            seed: self.seed,
+        }
+    }
+
+    /// Checks every parameter.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        self.friction_cone().validate().map_err(|e| {
+            let field = match e {
+                crate::mechanics::friction_cone::ConeError::Mu(_) => "mu",
+                crate::mechanics::friction_cone::ConeError::Gamma(_) => "gamma",
+                crate::mechanics::friction_cone::ConeError::Facets(_) => "num_facets",
+            };
+            invalid(field, e.to_string())
+        })?;
+        let pos = |field: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(
+                    field,
+                    format!("must be a positive finite number, got {v}"),
+                ))
+            }
+        };
+        pos("mass", self.mass)?;
+        pos("g", self.g)?;
+        pos("default_opening", self.default_opening)?;
+        pos("exact_tolerance", self.exact_tolerance)?;
+        if !(self.sigma.is_finite() && self.sigma >= 0.0) {
+            return Err(invalid(
+                "sigma",
+                format!("must be >= 0 (m), got {}", self.sigma),
+            ));
+        }
+        if !(self.rotation_sigma.is_finite() && self.rotation_sigma >= 0.0) {
+            return Err(invalid(
+                "rotation_sigma",
+                format!("must be >= 0 (rad), got {}", self.rotation_sigma),
+            ));
+        }
+        if self.samples == 0 || self.samples > MAX_SAMPLES {
+            return Err(invalid(
+                "samples",
+                format!("must be between 1 and {MAX_SAMPLES}, got {}", self.samples),
+            ));
+        }
+        let d = Vector3::from(self.gravity_direction);
+        if !d.iter().all(|v| v.is_finite()) || d.norm() < 1e-12 {
+            return Err(invalid(
+                "gravity_direction",
+                "must be a non-zero finite vector",
+            ));
+        }
+        if let Some(l) = self.grip_force_limit {
+            pos("grip_force_limit", l)?;
+        }
+        if let Some(g) = &self.gripper {
+            g.validate()
+                .map_err(|e| invalid("gripper", e.to_string()))?;
+        }
+        if !(self.standoff.is_finite() && (0.0..=1.0).contains(&self.standoff)) {
+            return Err(invalid(
+                "standoff",
+                format!("must be between 0 and 1 m, got {}", self.standoff),
+            ));
+        }
+        if !(self.approach_d_theta.is_finite() && (1e-4..=0.5).contains(&self.approach_d_theta)) {
+            return Err(invalid(
+                "approach_d_theta",
+                format!(
+                    "must be between 1e-4 and 0.5 rad, got {}",
+                    self.approach_d_theta
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Force closure output.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct ClosureOut {
+    /// The two-contact line test (the report's course test).
+    pub line_test: bool,
+    /// The general test (rank 6 and a strictly interior internal force).
+    pub general: bool,
+    /// Reasons, when not in closure.
+    pub failures: Vec<FailureOut>,
+}
+
+/// A failure with its message.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct FailureOut {
+    /// Structured reason.
+    #[serde(flatten)]
+    pub reason: ClosureFailure,
+    /// A sentence.
+    pub message: String,
+}
+
+/// The scores of one grasp.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct GraspScore {
+    /// Index of the grasp in the request.
+    pub index: usize,
+    /// Contacts used (m).
+    pub contacts: [[f64; 3]; 2],
+    /// Outward normals used.
+    pub normals: [[f64; 3]; 2],
+    /// Where the normals came from.
+    pub normals_from: NormalsFrom,
+    /// Tip pose used (4x4 row-major).
+    pub tip_pose: [[f64; 4]; 4],
+    /// Opening (m).
+    pub opening: f64,
+    /// Force closure by the line test (the report's), when requested.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force_closure: Option<bool>,
+    /// Details of force closure.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force_closure_detail: Option<ClosureOut>,
+    /// Gravity resistance headline (N, Σ‖f_i‖; lower is better; "inf" when infeasible).
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "crate::json::opt_f64_or_inf"
+    )]
+    #[cfg_attr(feature = "openapi", schema(schema_with = crate::schema::optional_number_or_inf))]
+    pub gravity_resistance: Option<f64>,
+    /// Gravity resistance details.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gravity: Option<GravityResistance>,
+    /// Sampled Ferrari-Canny (1/N).
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "crate::json::opt_f64_or_inf"
+    )]
+    #[cfg_attr(feature = "openapi", schema(schema_with = crate::schema::optional_number_or_inf))]
+    pub ferrari_canny: Option<f64>,
+    /// Exact Ferrari-Canny (1/N).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ferrari_canny_exact: Option<f64>,
+    /// Exact Ferrari-Canny details (bounds, worst wrench).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ferrari_canny_exact_detail: Option<ExactFerrariCanny>,
+    /// Robust force closure.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robust_force_closure: Option<RobustForceClosure>,
+    /// Collision check of the tip pose with `settings.gripper`, when given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub collision: Option<PoseCheck>,
+    /// Notes.
+    pub warnings: Vec<String>,
+    /// Wall-clock seconds per metric.
+    pub timing_s: std::collections::BTreeMap<&'static str, f64>,
+}
+
+/// Resolves `spec` on `mesh` and scores it.
+pub fn score_spec(
+    mesh: &Mesh,
+    spec: &GraspSpec,
+    index: usize,
+    s: &ScoreSettings,
+) -> Result<GraspScore, GraspError> {
+    let grasp = spec.resolve(mesh, s.default_opening)?;
+    Ok(score_grasp(mesh, &grasp, index, s))
+}
+
+/// Computes `s.metrics` for `grasp` on `mesh` (settings assumed validated).
+pub fn score_grasp(mesh: &Mesh, grasp: &Grasp, index: usize, s: &ScoreSettings) -> GraspScore {
+    let cone = s.friction_cone();
+    let com = mesh.mass_properties().center_of_mass;
+    let reference = match s.frame {
+        Frame::CenterOfMass => com,
+        Frame::Origin => Point3::origin(),
+    };
+    let mut timing = std::collections::BTreeMap::new();
+    let mut out = GraspScore {
+        index,
+        contacts: grasp.contacts.map(|c| c.point.coords.into()),
+        normals: grasp.contacts.map(|c| c.normal.into()),
+        normals_from: grasp.normals_from,
+        tip_pose: pose_to_matrix(&grasp.tip_pose),
+        opening: grasp.opening,
+        force_closure: None,
+        force_closure_detail: None,
+        gravity_resistance: None,
+        gravity: None,
+        ferrari_canny: None,
+        ferrari_canny_exact: None,
+        ferrari_canny_exact_detail: None,
+        robust_force_closure: None,
+        collision: None,
+        warnings: grasp.warnings.clone(),
+        timing_s: std::collections::BTreeMap::new(),
+    };
+    let t = Instant::now();
+    let up = -Vector3::from(s.gravity_direction).normalize();
+    let problem = ForceProblem::new(
+        GraspMap::with_up(&grasp.contacts, cone.model, reference, &up),
+        cone,
+    );
+    timing.insert("setup", t.elapsed().as_secs_f64());
+    for m in &s.metrics {
+        let t = Instant::now();
+        match m {
+            Metric::ForceClosure => {
+                let line = line_test(&grasp.contacts, s.mu);
+                let general = force_closure(problem.map(), &cone);
+                let failures = line
+                    .failures
+                    .iter()
+                    .chain(general.failures.iter())
+                    .map(|r| FailureOut {
+                        message: r.message(),
+                        reason: r.clone(),
+                    })
+                    .collect();
+                out.force_closure = Some(line.in_closure);
+                out.force_closure_detail = Some(ClosureOut {
+                    line_test: line.in_closure,
+                    general: general.in_closure,
+                    failures,
+                });
+            }
+            Metric::GravityResistance => {
+                let point = match s.frame {
+                    Frame::CenterOfMass => com,
+                    Frame::Origin => Point3::origin(),
+                };
+                let gr = gravity_resistance(
+                    &problem,
+                    s.mass,
+                    s.g,
+                    &Vector3::from(s.gravity_direction),
+                    &point,
+                    s.grip_force_limit,
+                );
+                out.gravity_resistance = Some(gr.value);
+                out.gravity = Some(gr);
+            }
+            Metric::FerrariCanny => {
+                out.ferrari_canny = Some(ferrari_canny_sampled(&problem, s.samples, s.seed).value);
+            }
+            Metric::FerrariCannyExact => {
+                let e = ferrari_canny_exact(&problem, s.exact_tolerance, EXACT_FC_BUDGET);
+                out.ferrari_canny_exact = Some(e.value);
+                out.ferrari_canny_exact_detail = Some(e);
+            }
+            Metric::RobustForceClosure => {
+                out.robust_force_closure =
+                    Some(robust_force_closure(mesh, grasp, s.mu, &s.robust_params()));
+            }
+        }
+        timing.insert(m.name(), t.elapsed().as_secs_f64());
+    }
+    if let Some(gripper) = &s.gripper {
+        let t = Instant::now();
+        let p = ApproachParams {
+            d_theta: s.approach_d_theta,
+            standoff: s.standoff,
+            up,
+            cone: None,
+        };
+        out.collision = Some(check_pose(
+            mesh,
+            gripper,
+            grasp,
+            &p,
+            Some(SupportPlane::under(mesh, &up)),
+        ));
+        timing.insert("collision", t.elapsed().as_secs_f64());
+    }
+    out.timing_s = timing;
+    out
+}
