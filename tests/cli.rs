@@ -1,5 +1,6 @@
 //! The `graspd` binary end to end on the project's generated meshes.
 
+use std::collections::HashSet;
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -353,4 +354,117 @@ fn score_checks_tip_pose_collisions_with_a_gripper() {
     assert!(r[0]["collision"]["clearance_margin"].as_f64().unwrap() > 0.5);
     assert_eq!(r[1]["collision"]["collides"], true);
     assert_eq!(r[1]["collision"]["clearance_margin"], 0.0);
+}
+
+/// The long flags `graspd <command> --help` defines, in order: the first word of each option
+/// line (`      --mesh <MESH>`, `  -h, --help`).
+fn help_flags(command: &str) -> Vec<String> {
+    let out = graspd().args([command, "--help"]).output().unwrap();
+    assert!(out.status.success(), "{command} --help failed");
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .filter_map(|line| {
+            let line = line.trim_start();
+            let line = match line.split_once(", ") {
+                Some((short, rest)) if short.len() == 2 && short.starts_with('-') => rest,
+                _ => line,
+            };
+            let flag = line.split([' ', '=']).next()?;
+            (flag.starts_with("--") && flag.len() > 2).then(|| flag.to_string())
+        })
+        .collect()
+}
+
+/// The long flags named in `text` (`--name`, then lowercase letters, digits or dashes).
+fn flags_in(text: &str) -> HashSet<String> {
+    let mut flags = HashSet::new();
+    let mut rest = text;
+    while let Some(at) = rest.find("--") {
+        let name: String = rest[at + 2..]
+            .chars()
+            .take_while(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || *c == '-')
+            .collect();
+        if !name.is_empty() {
+            flags.insert(format!("--{name}"));
+        }
+        rest = &rest[at + 2 + name.len()..];
+    }
+    flags
+}
+
+#[test]
+fn each_command_offers_exactly_its_flags_once() {
+    let plan = help_flags("plan");
+    let score = help_flags("score");
+    let evaluate = help_flags("evaluate");
+    for (command, flags) in [("plan", &plan), ("score", &score), ("evaluate", &evaluate)] {
+        let mut seen = HashSet::new();
+        for f in flags {
+            assert!(
+                seen.insert(f),
+                "`{command} --help` lists {f} more than once"
+            );
+        }
+    }
+    // The shared metric and mesh settings are in all three (evaluate has --eval-frame).
+    for f in [
+        "--mu",
+        "--gamma",
+        "--samples",
+        "--rfc-mode",
+        "--seed",
+        "--units",
+    ] {
+        for (command, flags) in [("plan", &plan), ("score", &score), ("evaluate", &evaluate)] {
+            assert!(flags.iter().any(|x| x == f), "`{command} --help` lacks {f}");
+        }
+    }
+    let has = |flags: &[String], f: &str| flags.iter().any(|x| x == f);
+    // A plan computes each grasp's opening and names its gripper once.
+    assert!(has(&plan, "--gripper") && has(&plan, "--frame"));
+    assert!(!has(&plan, "--opening"), "{plan:?}");
+    // score checks given tip poses: at an opening, against a gripper.
+    assert!(has(&score, "--gripper") && has(&score, "--opening") && has(&score, "--frame"));
+    // evaluate always uses its --eval-frame and reports no collisions.
+    assert!(has(&evaluate, "--opening") && has(&evaluate, "--eval-frame"));
+    assert!(!has(&evaluate, "--frame") && !has(&evaluate, "--gripper"));
+}
+
+#[test]
+fn readme_command_line_section_matches_plan_and_score_flags() {
+    let readme =
+        std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("README.md"))
+            .unwrap();
+    let start = readme
+        .find("\n## Command line")
+        .expect("a Command line section");
+    let section = &readme[start + 1..];
+    let section = &section[..section.find("\n## ").unwrap_or(section.len())];
+    let paragraph = |head: &str| {
+        let at = section.find(head).unwrap_or_else(|| panic!("no {head:?}"));
+        let p = &section[at..];
+        p[..p.find("\n\n").unwrap_or(p.len())].to_string()
+    };
+    let named = flags_in(section);
+    for command in ["plan", "score"] {
+        let offered: HashSet<String> = help_flags(command)
+            .into_iter()
+            .filter(|f| f != "--help")
+            .collect();
+        // Every flag the command offers is documented ...
+        for f in &offered {
+            assert!(
+                named.contains(f),
+                "README's Command line section omits {command} {f}"
+            );
+        }
+        // ... and every flag its paragraph names is one it offers.
+        for f in flags_in(&paragraph(&format!("`{command}` options:"))) {
+            assert!(
+                offered.contains(&f),
+                "README: `{command}` options name {f}, which {command} does not offer"
+            );
+        }
+    }
 }

@@ -4,14 +4,16 @@
 //! object and overall) and ROC AUC for success >= 0.5.
 //!
 //! By default the report's readings are used (torques and gravity about the mesh origin,
-//! the file's `course_constants` for g, mass, mu, gamma and facets); `--frame com` changes it.
+//! the file's `course_constants` for g, mass, mu, gamma, facets and the opening);
+//! `--eval-frame com` changes the frame.
 
-use super::score::{GraspsFile, SettingsArgs};
+use super::args::{MeshArgs, MetricArgs, OpeningArg};
+use super::read_json;
+use super::score::GraspsFile;
 use super::table::{num, render};
-use super::{read_json, MeshArgs};
 use graspd_core::metrics::stats::{roc_auc, spearman};
 use graspd_core::metrics::RobustMode;
-use graspd_core::score::{score_spec, Frame, GraspScore, Metric};
+use graspd_core::score::{score_spec, Frame, GraspScore, Metric, ScoreSettings};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -26,7 +28,9 @@ pub struct Args {
     #[arg(long)]
     mesh_dir: Option<PathBuf>,
     #[command(flatten)]
-    settings: SettingsArgs,
+    metric_args: MetricArgs,
+    #[command(flatten)]
+    opening: OpeningArg,
     /// Use the centre of mass (com) instead of the report's origin frame.
     #[arg(long = "eval-frame", default_value = "origin")]
     eval_frame: Frame,
@@ -108,7 +112,8 @@ fn values(main: &GraspScore, com: &GraspScore, pose: &GraspScore) -> Values {
 
 pub fn run(a: Args) -> Result<(), String> {
     let file: GraspsFile = read_json(&a.grasps)?;
-    let mut sa = a.settings.clone();
+    let mut sa = a.metric_args.clone();
+    let mut opening = a.opening.opening;
     if let Some(c) = &file.course_constants {
         // The data's own constants reproduce the report (g = 9.8 there).
         if let Some(v) = c.get("g") {
@@ -127,17 +132,22 @@ pub fn run(a: Args) -> Result<(), String> {
             sa.num_facets = *v as usize;
         }
         if let Some(v) = c.get("max_gripper_dist") {
-            sa.opening = *v;
+            opening = *v;
         }
     }
-    sa.frame = a.eval_frame;
-    let main_settings = sa.settings(vec![
-        Metric::ForceClosure,
-        Metric::GravityResistance,
-        Metric::FerrariCanny,
-        Metric::FerrariCannyExact,
-        Metric::RobustForceClosure,
-    ])?;
+    let main_settings = ScoreSettings {
+        default_opening: opening,
+        ..sa.settings(
+            vec![
+                Metric::ForceClosure,
+                Metric::GravityResistance,
+                Metric::FerrariCanny,
+                Metric::FerrariCannyExact,
+                Metric::RobustForceClosure,
+            ],
+            a.eval_frame,
+        )
+    };
     main_settings.validate().map_err(|e| e.to_string())?;
     let mut com_settings = main_settings.clone();
     com_settings.frame = Frame::CenterOfMass;

@@ -1,6 +1,6 @@
 //! `graspd mesh-info FILE [--units] [--json]`.
 
-use super::MeshArgs;
+use super::args::MeshArgs;
 use std::path::PathBuf;
 
 /// Arguments of `mesh-info`.

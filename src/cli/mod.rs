@@ -1,6 +1,8 @@
-//! The command line (clap): `mesh-info`, `score`, `evaluate`, `plan`, `serve`, `gen-meshes`. Each command
-//! parses its arguments, calls the library, and prints JSON (`--json`) or a table.
+//! The command line (clap): `mesh-info`, `score`, `evaluate`, `plan`, `serve`, `loadgen`,
+//! `healthcheck`, `gen-meshes`. Each command parses its arguments (the groups several commands
+//! share are in [`args`]), calls the library, and prints JSON (`--json`) or a table.
 
+mod args;
 mod evaluate;
 mod gen_meshes;
 mod healthcheck;
@@ -12,8 +14,7 @@ mod serve;
 mod table;
 
 use clap::{Parser, Subcommand};
-use graspd_core::mesh::{LoadOptions, Mesh, MeshFormat, Units};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Grasp planning for parallel-jaw grippers.
@@ -42,29 +43,6 @@ enum Command {
     Healthcheck(healthcheck::Args),
     /// Write the project's sample meshes (box, cylinder, sphere, pawn, nozzle).
     GenMeshes(gen_meshes::Args),
-}
-
-/// Mesh loading options shared by every command that reads a mesh.
-#[derive(Debug, Clone, clap::Args)]
-pub struct MeshArgs {
-    /// Length unit of the mesh file: m, mm, cm or inch (converted to metres at load).
-    #[arg(long, default_value = "m")]
-    pub units: Units,
-    /// Mesh format (obj, stl, ply, off); detected from the content when absent.
-    #[arg(long)]
-    pub format: Option<MeshFormat>,
-}
-
-impl MeshArgs {
-    /// Loads and repairs the mesh at `path`.
-    pub fn load(&self, path: &Path) -> Result<Mesh, String> {
-        let opts = LoadOptions {
-            format: self.format,
-            units: self.units,
-            ..LoadOptions::default()
-        };
-        Mesh::load_path(path, &opts).map_err(|e| format!("{}: {e}", path.display()))
-    }
 }
 
 /// Reads a JSON file into `T`, with the file name and serde's line/column on error.

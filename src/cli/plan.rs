@@ -1,10 +1,8 @@
 //! `graspd plan --mesh FILE [--gripper ...] [--sampler ...] [--candidates N] [--metric M]
 //! [--top K] [--seed S] [--json] [--export plan.glb]`.
 
-use super::score::SettingsArgs;
+use super::args::{load_gripper, FrameArg, MeshArgs, MetricArgs};
 use super::table::{num, render};
-use super::MeshArgs;
-use graspd_core::gripper::Gripper;
 use graspd_core::planner::{
     plan, ApproachCone, PlanEvent, PlanPhase, PlanRequest, SamplerKind, SupportPlaneSpec,
 };
@@ -64,7 +62,9 @@ pub struct Args {
     #[arg(long, default_value = "auto")]
     support_plane: String,
     #[command(flatten)]
-    settings: SettingsArgs,
+    metric_args: MetricArgs,
+    #[command(flatten)]
+    frame: FrameArg,
     #[command(flatten)]
     mesh_args: MeshArgs,
     /// Print JSON.
@@ -103,25 +103,10 @@ fn parse_plane(s: &str) -> Result<SupportPlaneSpec, String> {
     }
 }
 
-/// A preset name or a JSON file path.
-pub fn load_gripper(spec: &str) -> Result<Gripper, String> {
-    if Gripper::PRESETS.contains(&spec) {
-        return Gripper::preset(spec).map_err(|e| e.to_string());
-    }
-    let path = PathBuf::from(spec);
-    if path.exists() {
-        return Gripper::from_path(&path).map_err(|e| format!("{}: {e}", path.display()));
-    }
-    Err(format!(
-        "unknown gripper {spec:?}: expected one of {} or a JSON file",
-        Gripper::PRESETS.join(", ")
-    ))
-}
-
 pub fn run(a: Args) -> Result<(), String> {
     let mesh = a.mesh_args.load(&a.mesh)?;
     let gripper = load_gripper(&a.gripper)?;
-    let mut score = a.settings.settings(a.metrics.clone())?;
+    let mut score = a.metric_args.settings(a.metrics.clone(), a.frame.frame);
     if let Some(g) = &a.gravity {
         let [x, y, z] = g[..] else {
             return Err(format!("--gravity takes 3 numbers x,y,z, got {}", g.len()));
@@ -138,7 +123,7 @@ pub fn run(a: Args) -> Result<(), String> {
         metric: a.metric,
         min_score: a.min_score,
         top: a.top,
-        seed: a.settings.seed,
+        seed: a.metric_args.seed,
         d_theta: a.d_theta,
         standoff: a.standoff,
         nms_distance: a.nms_distance,

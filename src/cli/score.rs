@@ -1,96 +1,13 @@
 //! `graspd score --mesh FILE --grasps GRASPS.json [--metrics ...] [...] [--json]`.
 
+use super::args::{load_gripper, FrameArg, MeshArgs, MetricArgs, OpeningArg};
+use super::read_json;
 use super::table::{num, render};
-use super::{read_json, MeshArgs};
 use graspd_core::grasp::GraspSpec;
-use graspd_core::mechanics::friction_cone::ConeKind;
-use graspd_core::metrics::RobustMode;
-use graspd_core::score::{score_spec, Frame, GraspScore, Metric, ScoreSettings};
+use graspd_core::score::{score_spec, GraspScore, Metric, ScoreSettings};
 use rayon::prelude::*;
 use serde::Deserialize;
 use std::path::PathBuf;
-
-/// Metric settings shared by `score` and `evaluate` (SI units).
-#[derive(Debug, Clone, clap::Args)]
-pub struct SettingsArgs {
-    /// Friction coefficient.
-    #[arg(long, default_value_t = 0.5)]
-    pub mu: f64,
-    /// Torsional friction coefficient (m).
-    #[arg(long, default_value_t = 0.1)]
-    pub gamma: f64,
-    /// Friction pyramid edges.
-    #[arg(long, default_value_t = 64)]
-    pub num_facets: usize,
-    /// Friction cone: pyramid (the report's) or exact.
-    #[arg(long, default_value = "pyramid")]
-    pub cone: ConeKind,
-    /// Object mass (kg).
-    #[arg(long, default_value_t = 0.25)]
-    pub mass: f64,
-    /// Gravitational acceleration (m/s^2).
-    #[arg(long, default_value_t = 9.81)]
-    pub g: f64,
-    /// Torque reference and gravity's point of action: com (centre of mass) or origin (the
-    /// report's reading).
-    #[arg(long, default_value = "com")]
-    pub frame: Frame,
-    /// Monte Carlo samples (Ferrari-Canny, robust force closure).
-    #[arg(long, default_value_t = 1000)]
-    pub samples: usize,
-    /// Robust force closure noise (m).
-    #[arg(long, default_value_t = 0.005)]
-    pub sigma: f64,
-    /// Robust force closure rotation noise in pose mode (rad).
-    #[arg(long, default_value_t = 0.05)]
-    pub rotation_sigma: f64,
-    /// Robust force closure mode: contacts (the report's) or pose.
-    #[arg(long, default_value = "contacts")]
-    pub rfc_mode: RobustMode,
-    /// Seed of the Monte Carlo metrics.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Gripper force limit (N) deciding whether gravity resistance holds.
-    #[arg(long, default_value_t = 40.0)]
-    pub grip_force_limit: f64,
-    /// Opening (m) for tip-pose grasps that give none.
-    #[arg(long, default_value_t = 0.075)]
-    pub opening: f64,
-    /// Check each tip pose for collision with this gripper (a preset or a JSON file) and
-    /// measure the clearance margin around it.
-    #[arg(long)]
-    pub gripper: Option<String>,
-}
-
-impl SettingsArgs {
-    /// The library's settings for `metrics`.
-    pub fn settings(&self, metrics: Vec<Metric>) -> Result<ScoreSettings, String> {
-        let gripper = self
-            .gripper
-            .as_deref()
-            .map(super::plan::load_gripper)
-            .transpose()?;
-        Ok(ScoreSettings {
-            gripper,
-            metrics,
-            mu: self.mu,
-            gamma: self.gamma,
-            num_facets: self.num_facets,
-            cone: self.cone,
-            mass: self.mass,
-            g: self.g,
-            frame: self.frame,
-            samples: self.samples,
-            sigma: self.sigma,
-            rotation_sigma: self.rotation_sigma,
-            rfc_mode: self.rfc_mode,
-            seed: self.seed,
-            grip_force_limit: Some(self.grip_force_limit),
-            default_opening: self.opening,
-            ..ScoreSettings::default()
-        })
-    }
-}
 
 /// Arguments of `score`.
 #[derive(Debug, clap::Args)]
@@ -105,7 +22,15 @@ pub struct Args {
     #[arg(long, value_delimiter = ',')]
     metrics: Option<Vec<Metric>>,
     #[command(flatten)]
-    settings: SettingsArgs,
+    metric_args: MetricArgs,
+    #[command(flatten)]
+    frame: FrameArg,
+    #[command(flatten)]
+    opening: OpeningArg,
+    /// Check each tip pose for collision with this gripper (a preset or a JSON file) and
+    /// measure the clearance margin around it.
+    #[arg(long)]
+    gripper: Option<String>,
     #[command(flatten)]
     mesh_args: MeshArgs,
     /// Print JSON.
@@ -145,9 +70,12 @@ pub struct GraspsFile {
 
 pub fn run(a: Args) -> Result<(), String> {
     let file: GraspsFile = read_json(&a.grasps)?;
-    let settings = a
-        .settings
-        .settings(a.metrics.clone().unwrap_or_else(|| Metric::ALL.to_vec()))?;
+    let metrics = a.metrics.clone().unwrap_or_else(|| Metric::ALL.to_vec());
+    let settings = ScoreSettings {
+        default_opening: a.opening.opening,
+        gripper: a.gripper.as_deref().map(load_gripper).transpose()?,
+        ..a.metric_args.settings(metrics, a.frame.frame)
+    };
     settings.validate().map_err(|e| e.to_string())?;
     let base = a
         .grasps
