@@ -1,8 +1,10 @@
 //! The `graspd` binary end to end on the project's generated meshes.
 
 use std::collections::HashSet;
+use std::ffi::OsStr;
+use std::io::{Read, Write};
 use std::path::PathBuf;
-use std::process::Command;
+use std::process::{Command, ExitStatus, Stdio};
 
 fn graspd() -> Command {
     Command::new(env!("CARGO_BIN_EXE_graspd"))
@@ -467,4 +469,209 @@ fn readme_command_line_section_matches_plan_and_score_flags() {
             );
         }
     }
+}
+
+/// Runs `graspd args` reading `stdin` on its standard input, with its stdout pipe closed by
+/// the reader before the command can print anything: the mesh, read from `/dev/stdin`, is
+/// only sent once the pipe is closed, so the first write fails with EPIPE. Returns the exit
+/// status and stderr.
+#[cfg(unix)]
+fn run_with_stdout_closed(args: &[&OsStr], stdin: &[u8]) -> (ExitStatus, String) {
+    let mut child = graspd()
+        .args(args)
+        .env("RUST_BACKTRACE", "1")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let mut input = child.stdin.take().unwrap();
+    // The command may have failed before reading: ignore a broken pipe here.
+    let _ = input.write_all(stdin);
+    drop(input);
+    let out = child.wait_with_output().unwrap();
+    (
+        out.status,
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[cfg(unix)]
+fn assert_quiet_exit(what: &str, (status, stderr): (ExitStatus, String)) {
+    assert!(
+        !stderr.contains("panicked") && !stderr.contains("backtrace"),
+        "{what}: panicked on a closed stdout:\n{stderr}"
+    );
+    assert_eq!(stderr, "", "{what}: wrote to stderr on a closed stdout");
+    assert_eq!(status.code(), Some(0), "{what}: {status}");
+}
+
+#[cfg(unix)]
+#[test]
+fn every_command_exits_quietly_on_a_closed_stdout() {
+    let dir = tempfile::tempdir().unwrap();
+    let box_stl = std::fs::read(meshes().join("box.stl")).unwrap();
+    let stdin = OsStr::new("/dev/stdin");
+    let grasps = dir.path().join("g.json");
+    std::fs::write(
+        &grasps,
+        r#"{"grasps": [
+            {"object": "box", "mesh": "/dev/stdin", "contacts": [[-0.025, 0.0, 0.03], [0.025, 0.0, 0.03]], "trials": [1,1,1,1,1]},
+            {"object": "box", "mesh": "/dev/stdin", "contacts": [[-0.025, 0.015, 0.05], [0.025, -0.015, 0.01]], "trials": [1,0,0,0,0]}
+        ]}"#,
+    )
+    .unwrap();
+    let g = grasps.as_os_str();
+    let small = ["--samples", "50"].map(OsStr::new);
+    let runs: Vec<(&str, Vec<&OsStr>)> = vec![
+        ("mesh-info", vec![OsStr::new("mesh-info"), stdin]),
+        (
+            "mesh-info --json",
+            vec!["mesh-info", "--json"]
+                .into_iter()
+                .map(OsStr::new)
+                .chain([stdin])
+                .collect(),
+        ),
+        (
+            "score",
+            [
+                OsStr::new("score"),
+                OsStr::new("--mesh"),
+                stdin,
+                OsStr::new("--grasps"),
+                g,
+            ]
+            .into_iter()
+            .chain(small)
+            .collect(),
+        ),
+        (
+            "score --json",
+            [
+                OsStr::new("score"),
+                OsStr::new("--json"),
+                OsStr::new("--mesh"),
+                stdin,
+                OsStr::new("--grasps"),
+                g,
+            ]
+            .into_iter()
+            .chain(small)
+            .collect(),
+        ),
+        (
+            "evaluate",
+            [OsStr::new("evaluate"), g]
+                .into_iter()
+                .chain(small)
+                .collect(),
+        ),
+        (
+            "evaluate --json",
+            [OsStr::new("evaluate"), OsStr::new("--json"), g]
+                .into_iter()
+                .chain(small)
+                .collect(),
+        ),
+        (
+            "plan",
+            ["plan", "--candidates", "50", "--d-theta", "0.02", "--mesh"]
+                .into_iter()
+                .map(OsStr::new)
+                .chain([stdin])
+                .chain(small)
+                .collect(),
+        ),
+        (
+            "plan --json",
+            [
+                "plan",
+                "--json",
+                "--candidates",
+                "50",
+                "--d-theta",
+                "0.02",
+                "--mesh",
+            ]
+            .into_iter()
+            .map(OsStr::new)
+            .chain([stdin])
+            .chain(small)
+            .collect(),
+        ),
+    ];
+    for (what, args) in runs {
+        assert_quiet_exit(what, run_with_stdout_closed(&args, &box_stl));
+    }
+    // gen-meshes reads nothing: it writes its files (milliseconds) before it prints.
+    let out = dir.path().join("meshes");
+    assert_quiet_exit(
+        "gen-meshes",
+        run_with_stdout_closed(
+            &[
+                OsStr::new("gen-meshes"),
+                OsStr::new("--out"),
+                out.as_os_str(),
+            ],
+            &[],
+        ),
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn score_exits_quietly_when_stdout_closes_after_the_first_bytes() {
+    // 1500 grasps print about 3 MB of JSON, far more than a pipe holds (64 KiB by default,
+    // 1 MiB at most unprivileged): the command is still writing when the reader goes away.
+    let dir = tempfile::tempdir().unwrap();
+    let grasps = dir.path().join("g.json");
+    let one = r#"{"contacts": [[-0.025, 0.0, 0.03], [0.025, 0.0, 0.03]]}"#;
+    std::fs::write(
+        &grasps,
+        format!(r#"{{"grasps": [{}]}}"#, vec![one; 1500].join(",")),
+    )
+    .unwrap();
+    let score = || {
+        let mut c = graspd();
+        c.args([
+            "score",
+            "--json",
+            "--metrics",
+            "force_closure,gravity_resistance",
+        ])
+        .arg("--mesh")
+        .arg(meshes().join("box.stl"))
+        .arg("--grasps")
+        .arg(&grasps)
+        .env("RUST_BACKTRACE", "1");
+        c
+    };
+    let full = score().output().unwrap();
+    assert!(full.status.success());
+    assert!(full.stdout.len() > 2 << 20, "{} bytes", full.stdout.len());
+
+    let mut child = score()
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 100];
+    child
+        .stdout
+        .as_mut()
+        .unwrap()
+        .read_exact(&mut first)
+        .unwrap();
+    assert_eq!(&first[..], &full.stdout[..100]);
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    assert_quiet_exit(
+        "score --json | head -c 100",
+        (
+            out.status,
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        ),
+    );
 }

@@ -8,6 +8,7 @@
 //! `--eval-frame com` changes the frame.
 
 use super::args::{MeshArgs, MetricArgs, OpeningArg};
+use super::output::{outln, CliError};
 use super::read_json;
 use super::score::GraspsFile;
 use super::table::{num, render};
@@ -110,7 +111,7 @@ fn values(main: &GraspScore, com: &GraspScore, pose: &GraspScore) -> Values {
     }
 }
 
-pub fn run(a: Args) -> Result<(), String> {
+pub fn run(a: Args) -> Result<(), CliError> {
     let file: GraspsFile = read_json(&a.grasps)?;
     let mut sa = a.metric_args.clone();
     let mut opening = a.opening.opening;
@@ -268,10 +269,10 @@ pub fn run(a: Args) -> Result<(), String> {
 
     if a.json {
         let out = serde_json::json!({ "rows": rows, "predictive_power": power, "settings": main_settings });
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?
-        );
+        )?;
         return Ok(());
     }
     let rep = |r: &Row, k: &str| num(r.report.get(k).copied());
@@ -296,7 +297,7 @@ pub fn run(a: Args) -> Result<(), String> {
             ]
         })
         .collect();
-    println!(
+    outln!(
         "{}",
         render(
             &[
@@ -316,10 +317,10 @@ pub fn run(a: Args) -> Result<(), String> {
             ],
             &table
         )
-    );
-    println!("\nGR = sum of finger force magnitudes (N, lower is better); FC = Ferrari-Canny (1/N); RFC = robust force closure.");
-    println!("Frame: {:?}; g = {} m/s^2, mass = {} kg, mu = {}, gamma = {}, {} facets, {} samples, sigma = {} m.\n",
-        main_settings.frame, main_settings.g, main_settings.mass, main_settings.mu, main_settings.gamma, main_settings.num_facets, main_settings.samples, main_settings.sigma);
+    )?;
+    outln!("\nGR = sum of finger force magnitudes (N, lower is better); FC = Ferrari-Canny (1/N); RFC = robust force closure.")?;
+    outln!("Frame: {:?}; g = {} m/s^2, mass = {} kg, mu = {}, gamma = {}, {} facets, {} samples, sigma = {} m.\n",
+        main_settings.frame, main_settings.g, main_settings.mass, main_settings.mu, main_settings.gamma, main_settings.num_facets, main_settings.samples, main_settings.sigma)?;
     let mut head = vec!["metric".to_string()];
     for (g, _) in &groups {
         head.push(format!("rho {g}"));
@@ -350,7 +351,7 @@ pub fn run(a: Args) -> Result<(), String> {
         })
         .collect();
     let h: Vec<&str> = head.iter().map(|s| s.as_str()).collect();
-    println!("Spearman rho with success rate (GR: negative is good), ROC AUC for success >= 50 %:");
-    println!("{}", render(&h, &prow));
+    outln!("Spearman rho with success rate (GR: negative is good), ROC AUC for success >= 50 %:")?;
+    outln!("{}", render(&h, &prow))?;
     Ok(())
 }

@@ -1,5 +1,6 @@
 //! `graspd gen-meshes --out meshes/`: writes the project's sample objects.
 
+use super::output::{outln, CliError};
 use graspd_core::mesh::{write_mesh, MeshFormat};
 use graspd_core::shapes::sample_objects;
 use std::path::PathBuf;
@@ -26,7 +27,7 @@ pub const FILES: &[(&str, &str, MeshFormat, bool)] = &[
     ("nozzle", "nozzle.ply", MeshFormat::Ply, true),
 ];
 
-pub fn run(a: Args) -> Result<(), String> {
+pub fn run(a: Args) -> Result<(), CliError> {
     std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
     let objects = sample_objects();
     for (name, file, format, binary) in FILES {
@@ -38,11 +39,11 @@ pub fn run(a: Args) -> Result<(), String> {
         let mut buf = Vec::new();
         write_mesh(&obj.mesh, *format, *binary, &mut buf).map_err(|e| e.to_string())?;
         std::fs::write(&path, buf).map_err(|e| format!("{}: {e}", path.display()))?;
-        println!(
+        outln!(
             "wrote {} ({} triangles)",
             path.display(),
             obj.mesh.triangles.len()
-        );
+        )?;
     }
     Ok(())
 }

@@ -1,6 +1,25 @@
 //! The command line (clap): `mesh-info`, `score`, `evaluate`, `plan`, `serve`, `loadgen`,
 //! `healthcheck`, `gen-meshes`. Each command parses its arguments (the groups several commands
 //! share are in [`args`]), calls the library, and prints JSON (`--json`) or a table.
+//!
+//! # Exit status
+//!
+//! 0 on success; 2 with a one-line `graspd: error: ...` on stderr when a command fails
+//! (`healthcheck`: 1 when the server is unhealthy); clap's usage errors are 2 as well.
+//!
+//! **A closed stdout exits 0, quietly.** When the reader of stdout goes away
+//! (`graspd score ... | head`), the next write fails with `EPIPE`; the command stops there
+//! and exits with status 0, printing nothing on stderr (no panic, no backtrace), as
+//! ripgrep does, for one. Every command prints through
+//! [`output::outln!`], which returns the write error as [`CliError::StdoutClosed`] instead of
+//! panicking like `println!`. We chose that over restoring `SIGPIPE`'s default action at
+//! start (which Rust's runtime sets to ignored; the shell would then report 141 = 128 +
+//! SIGPIPE): the signal would apply to every descriptor of the process, and `graspd serve`
+//! and `graspd loadgen` write to sockets and must see a peer that went away as an error on
+//! that one connection, not die of it; it would also need `unsafe` libc calls and has no
+//! Windows counterpart. The price is that output must go through the macros: a bare
+//! `println!` in a command would panic again on a closed pipe (`tests/cli.rs` closes the
+//! pipe on every command that prints and needs no server).
 
 mod args;
 mod evaluate;
@@ -8,12 +27,15 @@ mod gen_meshes;
 mod healthcheck;
 mod loadgen;
 mod mesh_info;
+mod output;
 mod plan;
 mod score;
 mod serve;
 mod table;
 
 use clap::{Parser, Subcommand};
+use output::CliError;
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -51,7 +73,7 @@ pub fn read_json<T: serde::de::DeserializeOwned>(path: &PathBuf) -> Result<T, St
     serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// Runs the command line; errors go to stderr with exit code 2.
+/// Runs the command line (see the module docs for the exit status).
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -65,9 +87,10 @@ pub fn main() -> ExitCode {
         Command::Healthcheck(a) => return healthcheck::run(a),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("graspd: error: {e}");
+        Ok(()) | Err(CliError::StdoutClosed) => ExitCode::SUCCESS,
+        Err(CliError::Failed(e)) => {
+            // Not `eprintln!`: a closed stderr must not turn the error into a panic.
+            let _ = writeln!(std::io::stderr(), "graspd: error: {e}");
             ExitCode::from(2)
         }
     }

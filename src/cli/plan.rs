@@ -2,6 +2,7 @@
 //! [--top K] [--seed S] [--json] [--export plan.glb]`.
 
 use super::args::{load_gripper, FrameArg, MeshArgs, MetricArgs};
+use super::output::{outln, CliError};
 use super::table::{num, render};
 use graspd_core::planner::{
     plan, ApproachCone, PlanEvent, PlanPhase, PlanRequest, SamplerKind, SupportPlaneSpec,
@@ -103,13 +104,13 @@ fn parse_plane(s: &str) -> Result<SupportPlaneSpec, String> {
     }
 }
 
-pub fn run(a: Args) -> Result<(), String> {
+pub fn run(a: Args) -> Result<(), CliError> {
     let mesh = a.mesh_args.load(&a.mesh)?;
     let gripper = load_gripper(&a.gripper)?;
     let mut score = a.metric_args.settings(a.metrics.clone(), a.frame.frame);
     if let Some(g) = &a.gravity {
         let [x, y, z] = g[..] else {
-            return Err(format!("--gravity takes 3 numbers x,y,z, got {}", g.len()));
+            return Err(format!("--gravity takes 3 numbers x,y,z, got {}", g.len()).into());
         };
         score.gravity_direction = [x, y, z];
     }
@@ -163,14 +164,14 @@ pub fn run(a: Args) -> Result<(), String> {
         std::fs::write(path, buf).map_err(|e| format!("{}: {e}", path.display()))?;
     }
     if a.json {
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&result).map_err(|e| e.to_string())?
-        );
+        )?;
         return Ok(());
     }
     if let Some(r) = result.reason {
-        println!("no grasp found: {}", r.message());
+        outln!("no grasp found: {}", r.message())?;
     }
     let rows: Vec<Vec<String>> = result
         .grasps
@@ -192,7 +193,7 @@ pub fn run(a: Args) -> Result<(), String> {
             ]
         })
         .collect();
-    println!(
+    outln!(
         "{}",
         render(
             &[
@@ -208,9 +209,9 @@ pub fn run(a: Args) -> Result<(), String> {
             ],
             &rows
         )
-    );
+    )?;
     let s = &result.stats;
-    println!(
+    outln!(
         "candidates {} of {} draws ({:.1} % kept), {} in force closure, {} approach searches; {:.3} s (sample {:.3}, score {:.3}, approach {:.3})",
         s.sampled.kept,
         s.sampled.attempts,
@@ -221,6 +222,6 @@ pub fn run(a: Args) -> Result<(), String> {
         s.sample_s,
         s.score_s,
         s.approach_s
-    );
+    )?;
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! `graspd score --mesh FILE --grasps GRASPS.json [--metrics ...] [...] [--json]`.
 
 use super::args::{load_gripper, FrameArg, MeshArgs, MetricArgs, OpeningArg};
+use super::output::{outln, CliError};
 use super::read_json;
 use super::table::{num, render};
 use graspd_core::grasp::GraspSpec;
@@ -68,7 +69,7 @@ pub struct GraspsFile {
     pub course_constants: Option<std::collections::BTreeMap<String, f64>>,
 }
 
-pub fn run(a: Args) -> Result<(), String> {
+pub fn run(a: Args) -> Result<(), CliError> {
     let file: GraspsFile = read_json(&a.grasps)?;
     let metrics = a.metrics.clone().unwrap_or_else(|| Metric::ALL.to_vec());
     let settings = ScoreSettings {
@@ -90,7 +91,9 @@ pub fn run(a: Args) -> Result<(), String> {
         let path = match (&a.mesh, &g.mesh) {
             (Some(m), _) => m.clone(),
             (None, Some(m)) => base.join(m),
-            (None, None) => return Err(format!("grasp {i} names no mesh and --mesh is not given")),
+            (None, None) => {
+                return Err(format!("grasp {i} names no mesh and --mesh is not given").into())
+            }
         };
         if !meshes.contains_key(&path) {
             let m = a.mesh_args.load(&path)?;
@@ -113,10 +116,10 @@ pub fn run(a: Args) -> Result<(), String> {
     }
     if a.json {
         let out = serde_json::json!({ "results": results, "settings": settings });
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?
-        );
+        )?;
         return Ok(());
     }
     let rows: Vec<Vec<String>> = results
@@ -146,7 +149,7 @@ pub fn run(a: Args) -> Result<(), String> {
             ]
         })
         .collect();
-    println!(
+    outln!(
         "{}",
         render(
             &[
@@ -161,15 +164,15 @@ pub fn run(a: Args) -> Result<(), String> {
             ],
             &rows
         )
-    );
+    )?;
     for r in &results {
         if let Some(d) = &r.force_closure_detail {
             for f in &d.failures {
-                println!("grasp {}: {}", r.index, f.message);
+                outln!("grasp {}: {}", r.index, f.message)?;
             }
         }
         for w in &r.warnings {
-            println!("grasp {}: warning: {w}", r.index);
+            outln!("grasp {}: warning: {w}", r.index)?;
         }
     }
     Ok(())

@@ -1,5 +1,6 @@
 //! `graspd serve`: the gRPC + REST server over the service layer.
 
+use super::output::{outln, CliError};
 use graspd::middleware::tls::TlsFiles;
 use graspd::server::{start_with, OpsConfig, ServerConfig};
 use graspd::service::{ObjectStoreOptions, RequestLimits, ServiceConfig, StoreSpec};
@@ -177,7 +178,7 @@ pub fn parse_bytes(s: &str) -> Result<u64, String> {
 }
 
 /// Runs the server until SIGINT or SIGTERM.
-pub fn run(a: Args) -> Result<(), String> {
+pub fn run(a: Args) -> Result<(), CliError> {
     let logs = tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_env("GRASPD_LOG")
@@ -199,7 +200,8 @@ pub fn run(a: Args) -> Result<(), String> {
             return Err(format!(
                 "--preload {}: not a directory (--no-preload for none)",
                 p.display()
-            ));
+            )
+            .into());
         }
     }
     let config = ServerConfig {
@@ -251,18 +253,20 @@ pub fn run(a: Args) -> Result<(), String> {
     rt.block_on(async move {
         let running = start_with(config, ops).await.map_err(|e| e.to_string())?;
         let signal = wait_for_signal();
-        // One line on stdout that scripts and tests can wait for.
-        println!(
+        // One line on stdout that scripts and tests can wait for. If its reader is already
+        // gone (EPIPE), so is whoever waited for it: stop, like every command (exit 0).
+        outln!(
             "graspd listening: grpc={} http={}",
-            running.grpc_addr, running.http_addr
-        );
+            running.grpc_addr,
+            running.http_addr
+        )?;
         running
             .serve_until(async {
                 signal.await;
                 tracing::info!("signal received: shutting down");
             })
             .await
-            .map_err(|e| e.to_string())
+            .map_err(|e| CliError::Failed(e.to_string()))
     })
 }
 

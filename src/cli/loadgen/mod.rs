@@ -31,6 +31,7 @@ mod report;
 mod schedule;
 mod workload;
 
+use super::output::{out, outln, CliError};
 use super::serve::parse_duration;
 use report::{Mode, Outcome, Progress, Recorder, Report, RunInfo};
 use schedule::{Driver, Window};
@@ -272,7 +273,7 @@ fn check(a: &Args) -> Result<(), String> {
 /// Runs the load test and prints the report. Errors (bad arguments, the server not
 /// reachable or refusing the setup uploads) end the command with exit code 2 before any
 /// load is sent; request errors during the run are in the report.
-pub fn run(a: Args) -> Result<(), String> {
+pub fn run(a: Args) -> Result<(), CliError> {
     check(&a)?;
     let rt = tokio::runtime::Builder::new_multi_thread()
         .thread_name("graspd-loadgen")
@@ -282,9 +283,9 @@ pub fn run(a: Args) -> Result<(), String> {
     let report = rt.block_on(drive(&a))?;
     if a.json {
         let doc = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
-        println!("{doc}");
+        outln!("{doc}")?;
     } else {
-        print!("{}", report.text());
+        out!("{}", report.text())?;
     }
     Ok(())
 }
