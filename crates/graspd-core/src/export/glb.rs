@@ -2,7 +2,10 @@
 
 use std::io;
 
-use serde_json::{json, Value};
+use gltf_json::accessor::{ComponentType, GenericComponentType, Type};
+use gltf_json::buffer::{Target, View};
+use gltf_json::validation::{Checked::Valid, USize64};
+use gltf_json::{Accessor, Buffer, Index, Value};
 
 /// `"glTF"` as a little-endian u32.
 pub(crate) const MAGIC: u32 = 0x4654_6C67;
@@ -11,56 +14,77 @@ pub(crate) const CHUNK_JSON: u32 = 0x4E4F_534A;
 /// Chunk type of the binary chunk (`"BIN\0"`).
 pub(crate) const CHUNK_BIN: u32 = 0x004E_4942;
 
-/// `bufferView.target` for vertex attributes.
-const ARRAY_BUFFER: u32 = 34962;
-/// `bufferView.target` for indices.
-const ELEMENT_ARRAY_BUFFER: u32 = 34963;
-/// `accessor.componentType` for f32.
-const FLOAT: u32 = 5126;
-/// `accessor.componentType` for u32.
-const UNSIGNED_INT: u32 = 5125;
-
 /// Accumulates the BIN chunk and the `bufferViews` / `accessors` that describe it. Every
 /// accessor gets its own tightly packed buffer view starting on a 4-byte boundary.
 #[derive(Default)]
 pub(crate) struct BinBuilder {
     pub(crate) bin: Vec<u8>,
-    pub(crate) views: Vec<Value>,
-    pub(crate) accessors: Vec<Value>,
+    pub(crate) views: Vec<View>,
+    pub(crate) accessors: Vec<Accessor>,
 }
 
 impl BinBuilder {
-    fn view(&mut self, bytes: &[u8], target: u32) -> usize {
+    /// Appends `bytes` to the buffer as a view bound to `target`.
+    fn view(&mut self, bytes: &[u8], target: Target) -> Index<View> {
         debug_assert_eq!(self.bin.len() % 4, 0);
         let offset = self.bin.len();
         self.bin.extend_from_slice(bytes);
-        self.views.push(json!({
-            "buffer": 0,
-            "byteOffset": offset,
-            "byteLength": bytes.len(),
-            "target": target,
-        }));
-        self.views.len() - 1
+        Index::push(
+            &mut self.views,
+            View {
+                buffer: Index::new(0),
+                byte_length: USize64::from(bytes.len()),
+                byte_offset: Some(USize64::from(offset)),
+                byte_stride: None,
+                name: None,
+                target: Some(Valid(target)),
+                extensions: None,
+                extras: Default::default(),
+            },
+        )
+    }
+
+    /// Adds an accessor of `count` elements of `type_` with `component`s over all of `view`.
+    fn accessor(
+        &mut self,
+        view: Index<View>,
+        component: ComponentType,
+        type_: Type,
+        count: usize,
+        bounds: Option<(Value, Value)>,
+    ) -> Index<Accessor> {
+        let (min, max) = bounds.unzip();
+        Index::push(
+            &mut self.accessors,
+            Accessor {
+                buffer_view: Some(view),
+                byte_offset: None,
+                count: USize64::from(count),
+                component_type: Valid(GenericComponentType(component)),
+                extensions: None,
+                extras: Default::default(),
+                type_: Valid(type_),
+                min,
+                max,
+                name: None,
+                normalized: false,
+                sparse: None,
+            },
+        )
     }
 
     /// Adds a `VEC3` f32 vertex attribute; with `bounds` the accessor carries the exact
     /// component-wise `min`/`max` (required for `POSITION`). `data` must be non-empty and
     /// finite. Returns the accessor index.
-    pub(crate) fn vec3(&mut self, data: &[[f32; 3]], bounds: bool) -> usize {
+    pub(crate) fn vec3(&mut self, data: &[[f32; 3]], bounds: bool) -> Index<Accessor> {
         debug_assert!(!data.is_empty());
         let bytes: Vec<u8> = data
             .iter()
             .flatten()
             .flat_map(|c| c.to_le_bytes())
             .collect();
-        let view = self.view(&bytes, ARRAY_BUFFER);
-        let mut acc = json!({
-            "bufferView": view,
-            "componentType": FLOAT,
-            "count": data.len(),
-            "type": "VEC3",
-        });
-        if bounds {
+        let view = self.view(&bytes, Target::ArrayBuffer);
+        let bounds = bounds.then(|| {
             let mut lo = [f32::INFINITY; 3];
             let mut hi = [f32::NEG_INFINITY; 3];
             for v in data {
@@ -70,25 +94,33 @@ impl BinBuilder {
                 }
             }
             // f32 -> f64 is exact, so the JSON numbers read back as the very same f32s.
-            acc["min"] = json!(lo.map(f64::from));
-            acc["max"] = json!(hi.map(f64::from));
-        }
-        self.accessors.push(acc);
-        self.accessors.len() - 1
+            let json = |b: [f32; 3]| Value::from(b.map(f64::from).to_vec());
+            (json(lo), json(hi))
+        });
+        self.accessor(view, ComponentType::F32, Type::Vec3, data.len(), bounds)
     }
 
     /// Adds a `SCALAR` u32 index accessor (non-empty). Returns the accessor index.
-    pub(crate) fn indices(&mut self, data: &[u32]) -> usize {
+    pub(crate) fn indices(&mut self, data: &[u32]) -> Index<Accessor> {
         debug_assert!(!data.is_empty());
         let bytes: Vec<u8> = data.iter().flat_map(|c| c.to_le_bytes()).collect();
-        let view = self.view(&bytes, ELEMENT_ARRAY_BUFFER);
-        self.accessors.push(json!({
-            "bufferView": view,
-            "componentType": UNSIGNED_INT,
-            "count": data.len(),
-            "type": "SCALAR",
-        }));
-        self.accessors.len() - 1
+        let view = self.view(&bytes, Target::ElementArrayBuffer);
+        self.accessor(view, ComponentType::U32, Type::Scalar, data.len(), None)
+    }
+
+    /// The `buffers` entry describing the BIN chunk: none when it is empty (the GLB then
+    /// has no BIN chunk).
+    pub(crate) fn buffers(&self) -> Vec<Buffer> {
+        if self.bin.is_empty() {
+            return Vec::new();
+        }
+        vec![Buffer {
+            byte_length: USize64::from(self.bin.len()),
+            name: None,
+            uri: None,
+            extensions: None,
+            extras: Default::default(),
+        }]
     }
 }
 

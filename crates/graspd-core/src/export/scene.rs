@@ -1,11 +1,15 @@
 //! Validates a grasp scene and lays it out as glTF JSON plus a BIN buffer.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::f64::consts::FRAC_1_SQRT_2;
 use std::io;
 
+use gltf_json::material::{AlphaMode, PbrBaseColorFactor, PbrMetallicRoughness, StrengthFactor};
+use gltf_json::mesh::{Mode, Primitive, Semantic};
+use gltf_json::scene::UnitQuaternion;
+use gltf_json::validation::Checked::Valid;
+use gltf_json::{Accessor, Asset, Index, Material, Mesh, Node, Root, Scene};
 use nalgebra::{Isometry3, Point3, Vector3};
-use serde_json::{json, Map, Value};
 
 use super::glb::BinBuilder;
 use super::primitives::{unit_cube, unit_icosphere, Geometry};
@@ -40,21 +44,22 @@ fn to_f32(what: &str, v: &Vector3<f64>) -> io::Result<[f32; 3]> {
     }
 }
 
-/// glTF `translation` and unit `rotation` (`[x, y, z, w]`) of a pose, or an error if it
-/// is non-finite or its quaternion has zero norm.
-fn trs(what: &str, pose: &Isometry3<f64>) -> io::Result<([f64; 3], [f64; 4])> {
+/// glTF `translation` and unit `rotation` (`[x, y, z, w]`) of a pose, in f32 as stored, or
+/// an error if it is non-finite, overflows f32 or its quaternion has zero norm.
+fn trs(what: &str, pose: &Isometry3<f64>) -> io::Result<([f32; 3], UnitQuaternion)> {
     let t = pose.translation.vector;
     let q = pose.rotation.quaternion().coords; // [i, j, k, w] = glTF's [x, y, z, w]
     let n = q.norm();
-    if !t.iter().chain(q.iter()).all(|c| c.is_finite()) || n == 0.0 {
+    let t32 = [t.x, t.y, t.z].map(|c| c as f32);
+    if !t32.iter().all(|c| c.is_finite()) || !q.iter().all(|c| c.is_finite()) || n == 0.0 {
         return Err(invalid(format!(
-            "{what}: pose is not finite (translation {:?}, quaternion [x, y, z, w] {:?})",
+            "{what}: pose is not finite or overflows f32 (translation {:?}, quaternion [x, y, z, w] {:?})",
             t.as_slice(),
             q.as_slice()
         )));
     }
     let q = q / n;
-    Ok(([t.x, t.y, t.z], [q.x, q.y, q.z, q.w]))
+    Ok((t32, UnitQuaternion([q.x, q.y, q.z, q.w].map(|c| c as f32))))
 }
 
 /// Components finite and `>= 0`, as needed for a node `scale`.
@@ -70,8 +75,9 @@ fn check_size(what: &str, v: &[f64]) -> io::Result<()> {
 struct Shared {
     name: &'static str,
     geometry: Geometry,
-    accessors: Option<(usize, usize, usize)>, // POSITION, NORMAL, indices
-    mesh_by_material: HashMap<usize, usize>,
+    /// `POSITION`, `NORMAL` and the indices, once written.
+    accessors: Option<(Index<Accessor>, Index<Accessor>, Index<Accessor>)>,
+    mesh_by_material: HashMap<Index<Material>, Index<Mesh>>,
 }
 
 impl Shared {
@@ -85,44 +91,90 @@ impl Shared {
     }
 }
 
+/// A mesh of one triangle-list primitive (`mode` 4, the default) drawn in `material`, with
+/// vertex `normal`s when given (viewers shade flat per face otherwise, glTF 2.0 §3.7.2.1).
+fn triangle_mesh(
+    name: String,
+    position: Index<Accessor>,
+    normal: Option<Index<Accessor>>,
+    indices: Index<Accessor>,
+    material: Index<Material>,
+) -> Mesh {
+    let mut attributes = BTreeMap::from([(Valid(Semantic::Positions), position)]);
+    if let Some(n) = normal {
+        attributes.insert(Valid(Semantic::Normals), n);
+    }
+    Mesh {
+        name: Some(name),
+        primitives: vec![Primitive {
+            attributes,
+            indices: Some(indices),
+            material: Some(material),
+            mode: Valid(Mode::Triangles),
+            targets: None,
+            extensions: None,
+            extras: Default::default(),
+        }],
+        weights: None,
+        extensions: None,
+        extras: Default::default(),
+    }
+}
+
+/// A node named `name` with no transform, mesh or children yet.
+fn named_node(name: &str) -> Node {
+    Node {
+        name: Some(name.to_string()),
+        ..Node::default()
+    }
+}
+
 /// Builder state for one scene.
 #[derive(Default)]
 struct Doc {
     bin: BinBuilder,
-    nodes: Vec<Value>,
-    meshes: Vec<Value>,
-    materials: Vec<Value>,
-    material_by_color: HashMap<[u32; 4], usize>,
+    nodes: Vec<Node>,
+    meshes: Vec<Mesh>,
+    materials: Vec<Material>,
+    material_by_color: HashMap<[u32; 4], Index<Material>>,
 }
 
 impl Doc {
-    /// The material for `color`, made on first use.
-    fn material(&mut self, color: [f32; 4]) -> usize {
+    /// The material for `color`, made on first use: non-metal, roughness 0.8, double-sided,
+    /// blended when `color`'s alpha is below 1.
+    fn material(&mut self, color: [f32; 4]) -> Index<Material> {
         let key = color.map(f32::to_bits);
         if let Some(&m) = self.material_by_color.get(&key) {
             return m;
         }
-        let mut mat = json!({
-            "name": format!("rgba {} {} {} {}", color[0], color[1], color[2], color[3]),
-            "pbrMetallicRoughness": {
-                "baseColorFactor": color.map(f64::from),
-                "metallicFactor": 0.0,
-                "roughnessFactor": 0.8,
+        let material = Material {
+            name: Some(format!(
+                "rgba {} {} {} {}",
+                color[0], color[1], color[2], color[3]
+            )),
+            pbr_metallic_roughness: PbrMetallicRoughness {
+                base_color_factor: PbrBaseColorFactor(color),
+                metallic_factor: StrengthFactor(0.0),
+                roughness_factor: StrengthFactor(0.8),
+                ..PbrMetallicRoughness::default()
             },
             // Loaded meshes are not always consistently oriented; show both sides.
-            "doubleSided": true,
-        });
-        if color[3] < 1.0 {
-            mat["alphaMode"] = json!("BLEND");
-        }
-        self.materials.push(mat);
-        self.material_by_color.insert(key, self.materials.len() - 1);
-        self.materials.len() - 1
+            double_sided: true,
+            alpha_mode: Valid(if color[3] < 1.0 {
+                AlphaMode::Blend
+            } else {
+                AlphaMode::Opaque
+            }),
+            ..Material::default()
+        };
+        let m = Index::push(&mut self.materials, material);
+        self.material_by_color.insert(key, m);
+        m
     }
 
     /// The mesh drawing `shared` in `color`, made on first use; all such meshes share the
     /// same accessors.
-    fn shared_mesh(&mut self, shared: &mut Shared, color: [f32; 4]) -> usize {
+    fn shared_mesh(&mut self, shared: &mut Shared, color: [f32; 4]) -> Index<Mesh> {
         let material = self.material(color);
         if let Some(&m) = shared.mesh_by_material.get(&material) {
             return m;
@@ -135,29 +187,22 @@ impl Doc {
                 self.bin.indices(&g.indices),
             )
         });
-        self.meshes.push(json!({
-            "name": format!("{} {}", shared.name, shared.mesh_by_material.len() + 1),
-            "primitives": [{
-                "attributes": { "POSITION": pos, "NORMAL": nrm },
-                "indices": idx,
-                "material": material,
-                "mode": 4,
-            }],
-        }));
-        shared
-            .mesh_by_material
-            .insert(material, self.meshes.len() - 1);
-        self.meshes.len() - 1
+        let name = format!("{} {}", shared.name, shared.mesh_by_material.len() + 1);
+        let m = Index::push(
+            &mut self.meshes,
+            triangle_mesh(name, pos, Some(nrm), idx, material),
+        );
+        shared.mesh_by_material.insert(material, m);
+        m
     }
 
-    fn node(&mut self, node: Value) -> usize {
-        self.nodes.push(node);
-        self.nodes.len() - 1
+    fn node(&mut self, node: Node) -> Index<Node> {
+        Index::push(&mut self.nodes, node)
     }
 }
 
 /// The object's node (with its mesh, if it has any triangle), after validating it.
-fn object_node(doc: &mut Doc, object: &SceneMesh) -> io::Result<usize> {
+fn object_node(doc: &mut Doc, object: &SceneMesh) -> io::Result<Index<Node>> {
     let what = format!("object '{}'", object.name);
     check_color(&what, object.color)?;
     let positions = object
@@ -176,22 +221,14 @@ fn object_node(doc: &mut Doc, object: &SceneMesh) -> io::Result<usize> {
         }
         indices.extend_from_slice(t);
     }
-    let mut node = json!({ "name": object.name });
+    let mut node = named_node(object.name);
     if !indices.is_empty() {
         let material = doc.material(object.color);
         let pos = doc.bin.vec3(&positions, true);
         let idx = doc.bin.indices(&indices);
         // No NORMAL: viewers must then shade with flat face normals (glTF 2.0 §3.7.2.1).
-        doc.meshes.push(json!({
-            "name": object.name,
-            "primitives": [{
-                "attributes": { "POSITION": pos },
-                "indices": idx,
-                "material": material,
-                "mode": 4,
-            }],
-        }));
-        node["mesh"] = json!(doc.meshes.len() - 1);
+        let mesh = triangle_mesh(object.name.to_string(), pos, None, idx, material);
+        node.mesh = Some(Index::push(&mut doc.meshes, mesh));
     }
     Ok(doc.node(node))
 }
@@ -202,14 +239,14 @@ fn group_node(
     group: &SceneGroup,
     cube: &mut Shared,
     sphere: &mut Shared,
-) -> io::Result<usize> {
+) -> io::Result<Index<Node>> {
     let gwhat = format!("group '{}'", group.name);
-    let mut node = json!({ "name": group.name });
+    let mut node = named_node(&group.name);
     let pose = match &group.pose {
         Some(p) => {
             let (t, r) = trs(&gwhat, p)?;
-            node["translation"] = json!(t);
-            node["rotation"] = json!(r);
+            node.translation = Some(t);
+            node.rotation = Some(r);
             *p
         }
         None => Isometry3::identity(),
@@ -225,13 +262,13 @@ fn group_node(
             return Err(invalid(format!("{what}: half_extents overflow f32")));
         }
         let mesh = doc.shared_mesh(cube, b.color);
-        children.push(doc.node(json!({
-            "name": b.name,
-            "mesh": mesh,
-            "translation": t,
-            "rotation": r,
-            "scale": ([scale.x, scale.y, scale.z].map(f64::from)),
-        })));
+        children.push(doc.node(Node {
+            mesh: Some(mesh),
+            translation: Some(t),
+            rotation: Some(r),
+            scale: Some([scale.x, scale.y, scale.z]),
+            ..named_node(&b.name)
+        }));
     }
     for p in &group.points {
         let what = format!("{gwhat}: point '{}'", p.name);
@@ -249,15 +286,15 @@ fn group_node(
             &local.coords,
         )?;
         let mesh = doc.shared_mesh(sphere, p.color);
-        children.push(doc.node(json!({
-            "name": p.name,
-            "mesh": mesh,
-            "translation": local32.map(f64::from),
-            "scale": ([r, r, r].map(f64::from)),
-        })));
+        children.push(doc.node(Node {
+            mesh: Some(mesh),
+            translation: Some(local32),
+            scale: Some([r, r, r]),
+            ..named_node(&p.name)
+        }));
     }
     if !children.is_empty() {
-        node["children"] = json!(children);
+        node.children = Some(children);
     }
     Ok(doc.node(node))
 }
@@ -266,46 +303,73 @@ fn group_node(
 pub(crate) fn build(object: &SceneMesh, groups: &[SceneGroup]) -> io::Result<(Vec<u8>, Vec<u8>)> {
     let mut doc = Doc::default();
     // Node 0: the root, turning the Z-up object frame into glTF's Y-up (-90° about X).
-    let root = doc.node(json!({
-        "name": "graspd",
-        "rotation": [-FRAC_1_SQRT_2, 0.0, 0.0, FRAC_1_SQRT_2],
-    }));
+    let root = doc.node(Node {
+        rotation: Some(UnitQuaternion(
+            [-FRAC_1_SQRT_2, 0.0, 0.0, FRAC_1_SQRT_2].map(|c| c as f32),
+        )),
+        ..named_node("graspd")
+    });
     let mut children = vec![object_node(&mut doc, object)?];
     let mut cube = Shared::new("box", unit_cube());
     let mut sphere = Shared::new("point", unit_icosphere());
     for g in groups {
         children.push(group_node(&mut doc, g, &mut cube, &mut sphere)?);
     }
-    doc.nodes[root]["children"] = json!(children);
+    doc.nodes[root.value()].children = Some(children);
 
-    let mut top = Map::new();
-    top.insert(
-        "asset".into(),
-        json!({ "version": "2.0", "generator": "graspd" }),
-    );
-    top.insert("scene".into(), json!(0));
-    top.insert(
-        "scenes".into(),
-        json!([{ "name": "graspd", "nodes": [root] }]),
-    );
-    top.insert("nodes".into(), Value::Array(doc.nodes));
-    // Arrays must be absent rather than empty (the schema's minItems is 1).
-    for (key, list) in [
-        ("meshes", doc.meshes),
-        ("materials", doc.materials),
-        ("accessors", doc.bin.accessors),
-        ("bufferViews", doc.bin.views),
-    ] {
-        if !list.is_empty() {
-            top.insert(key.into(), Value::Array(list));
-        }
-    }
-    if !doc.bin.bin.is_empty() {
-        top.insert(
-            "buffers".into(),
-            json!([{ "byteLength": doc.bin.bin.len() }]),
-        );
-    }
-    let json = serde_json::to_vec(&Value::Object(top)).map_err(io::Error::other)?;
+    // Empty arrays are left out when serialised (the schema's minItems is 1).
+    let gltf = Root {
+        asset: Asset {
+            generator: Some("graspd".to_string()),
+            ..Asset::default() // version 2.0
+        },
+        scene: Some(Index::new(0)),
+        scenes: vec![Scene {
+            name: Some("graspd".to_string()),
+            nodes: vec![root],
+            extensions: None,
+            extras: Default::default(),
+        }],
+        buffers: doc.bin.buffers(),
+        nodes: doc.nodes,
+        meshes: doc.meshes,
+        materials: doc.materials,
+        accessors: doc.bin.accessors,
+        buffer_views: doc.bin.views,
+        ..Root::default()
+    };
+    let json = gltf.to_vec().map_err(io::Error::other)?;
     Ok((json, doc.bin.bin))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Translation3;
+
+    #[test]
+    fn poses_must_fit_f32() {
+        let object = SceneMesh {
+            name: "empty",
+            vertices: &[],
+            triangles: &[],
+            color: [1.0; 4],
+        };
+        let group = |x: f64| SceneGroup {
+            name: "g".into(),
+            pose: Some(Isometry3::from_parts(
+                Translation3::new(x, 0.0, 0.0),
+                Default::default(),
+            )),
+            boxes: Vec::new(),
+            points: Vec::new(),
+        };
+        // Finite in f64, infinite once narrowed to the f32 glTF stores.
+        let err = build(&object, &[group(1e300)]).unwrap_err();
+        assert_eq!(err.kind(), io::ErrorKind::InvalidInput);
+        assert!(err.to_string().contains("group 'g': pose"), "{err}");
+        let (json, _) = build(&object, &[group(0.25)]).unwrap();
+        let doc: gltf_json::Root = serde_json::from_slice(&json).unwrap();
+        assert_eq!(doc.nodes[2].translation, Some([0.25, 0.0, 0.0]));
+    }
 }
