@@ -85,8 +85,274 @@ fn same_grasp(a: &[Contact; 2], b: &[Contact; 2], distance: f64, angle: f64) -> 
     (ca - cb).norm() < distance && ya.dot(&yb).abs() >= angle.cos()
 }
 
+/// Whether the oriented score `v` of a candidate ranked by `metric` means a grasp at all:
+/// finite gravity resistance, or a positive value of any other metric.
+fn closed(metric: Metric, v: f64) -> bool {
+    match metric {
+        Metric::GravityResistance => v.is_finite(),
+        _ => v > 0.0,
+    }
+}
+
+/// Whether a candidate with oriented score `v` may be planned: [`closed`], and at least the
+/// request's `min_score` when it has one.
+fn qualifies(req: &PlanRequest, v: f64) -> bool {
+    closed(req.metric, v) && req.min_score.is_none_or(|m| v >= m)
+}
+
+/// The primary scores of the candidates, in candidate order.
+struct Scores {
+    /// The oriented score of each candidate (`None` when cancelled before it was scored).
+    values: Vec<Option<f64>>,
+    /// Whether each candidate's score used every Monte Carlo sample (adaptive scoring stops
+    /// early on the hopeless ones).
+    complete: Vec<bool>,
+}
+
+/// One plan's inputs, shared by its phases.
+struct Planning<'a> {
+    mesh: &'a Mesh,
+    req: &'a PlanRequest,
+    on_event: &'a (dyn Fn(&PlanEvent) + Sync),
+    cancel: &'a AtomicBool,
+}
+
+impl Planning<'_> {
+    /// Whether the caller asked the plan to stop.
+    fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+
+    /// Reports `done` of `total` in `phase`.
+    fn progress(&self, phase: PlanPhase, done: usize, total: usize) {
+        (self.on_event)(&PlanEvent::Progress { phase, done, total });
+    }
+
+    /// Phase 1: draws the candidate contact pairs with the request's sampler, within the
+    /// gripper's opening range, into `stats.sampled`.
+    fn sample(&self, stats: &mut PlanStats) -> Vec<[Contact; 2]> {
+        let req = self.req;
+        let sp = SamplerParams {
+            kind: req.sampler,
+            count: req.candidates,
+            min_distance: req.gripper.min_opening.max(1e-4),
+            max_distance: req.gripper.max_opening,
+            mu: req.score.mu,
+            seed: req.seed,
+            attempts_per_candidate: req.attempts_per_candidate,
+        };
+        let sampled = |done: usize| self.progress(PlanPhase::Sampled, done, req.candidates);
+        let (cands, sstats) =
+            sampler::sample_candidates_with_progress(self.mesh, &sp, self.cancel, &sampled);
+        stats.sampled = sstats;
+        cands
+    }
+
+    /// Phase 2: scores every candidate grasp with the primary metric, adaptively for robust
+    /// force closure (when the request allows it), with every sample otherwise.
+    fn score(&self, grasps: &[Grasp], stats: &mut PlanStats) -> Scores {
+        if self.req.metric == Metric::RobustForceClosure && self.req.adaptive {
+            self.score_adaptive(grasps, stats)
+        } else {
+            Scores {
+                values: self.score_full(grasps),
+                complete: vec![true; grasps.len()],
+            }
+        }
+    }
+
+    /// Robust force closure by adaptive Monte Carlo (the `4 * top` best, at least 16, get
+    /// every sample; see [`adaptive::adaptive_rfc`]); counts the samples in
+    /// `stats.samples_used`.
+    fn score_adaptive(&self, grasps: &[Grasp], stats: &mut PlanStats) -> Scores {
+        let req = self.req;
+        let total = grasps.len();
+        let p = RobustParams {
+            seed: req.seed,
+            ..req.score.robust_params()
+        };
+        let keep = (4 * req.top).max(16);
+        let progress = |samples: usize| {
+            self.progress(PlanPhase::Scored, samples, total * req.score.samples);
+        };
+        match adaptive::adaptive_rfc(
+            self.mesh,
+            grasps,
+            req.score.mu,
+            &p,
+            keep,
+            self.cancel,
+            &progress,
+        ) {
+            Some(v) => {
+                stats.samples_used = v.iter().map(|x| x.1).sum();
+                Scores {
+                    complete: v.iter().map(|x| x.1 >= req.score.samples).collect(),
+                    values: v.into_iter().map(|x| Some(x.0)).collect(),
+                }
+            }
+            None => Scores {
+                values: vec![None; total],
+                complete: vec![true; total],
+            },
+        }
+    }
+
+    /// The primary metric of every candidate in parallel, candidate `i` with seed
+    /// `seed + i`; progress every 64 candidates.
+    fn score_full(&self, grasps: &[Grasp]) -> Vec<Option<f64>> {
+        let req = self.req;
+        let total = grasps.len();
+        let mut primary: ScoreSettings = req.score.clone();
+        primary.metrics = vec![req.metric];
+        let scored_count = AtomicUsize::new(0);
+        grasps
+            .par_iter()
+            .enumerate()
+            .map(|(i, g)| {
+                if self.cancelled() {
+                    return None;
+                }
+                let mut s = primary.clone();
+                s.seed = req.seed.wrapping_add(i as u64);
+                let v = oriented_score(&score_grasp(self.mesh, g, i, &s), req.metric);
+                let done = scored_count.fetch_add(1, Ordering::Relaxed) + 1;
+                if done % 64 == 0 || done == total {
+                    self.progress(PlanPhase::Scored, done, total);
+                }
+                Some(v)
+            })
+            .collect()
+    }
+
+    /// Phase 3: the scored candidates that [`qualify`](qualifies), as (index, score) in
+    /// candidate order; counts `stats.scored` and `stats.in_force_closure`.
+    fn rank(
+        &self,
+        cands: &[[Contact; 2]],
+        scores: &[Option<f64>],
+        stats: &mut PlanStats,
+    ) -> Vec<(usize, f64)> {
+        let mut order: Vec<(usize, f64)> = scores
+            .iter()
+            .enumerate()
+            .filter_map(|(i, s)| s.map(|v| (i, v)))
+            .collect();
+        stats.scored = order.len();
+        stats.in_force_closure = cands
+            .iter()
+            .filter(|c| crate::metrics::line_test(c, self.req.score.mu).in_closure)
+            .count();
+        order.retain(|(_, v)| qualifies(self.req, *v));
+        order
+    }
+
+    /// The support plane the request asks for, with `up` the anti-gravity direction.
+    fn support_plane(&self, up: &Vector3<f64>) -> Option<SupportPlane> {
+        match &self.req.support_plane {
+            SupportPlaneSpec::Auto => Some(SupportPlane::under(self.mesh, up)),
+            SupportPlaneSpec::None => None,
+            SupportPlaneSpec::Custom { point, normal } => Some(SupportPlane {
+                point: Point3::from(*point),
+                normal: Vector3::from(*normal).normalize(),
+            }),
+        }
+    }
+
+    /// Phase 4: searches the approach ring of the ranked candidates, best first (ties by
+    /// lower index), until `top` grasps are accepted: a candidate whose adaptive score is
+    /// partial first gets every sample and goes back in the queue; one within the NMS
+    /// distance and angle of an accepted grasp is suppressed; one with a collision-free
+    /// approach is accepted, its metrics recomputed at its pose, and reported at once.
+    fn search(
+        &self,
+        cands: &[[Contact; 2]],
+        grasps: &[Grasp],
+        order: Vec<(usize, f64)>,
+        mut complete: Vec<bool>,
+        stats: &mut PlanStats,
+    ) -> Vec<PlannedGrasp> {
+        let (req, mesh) = (self.req, self.mesh);
+        let up = -Vector3::from(req.score.gravity_direction).normalize();
+        let ap = ApproachParams {
+            d_theta: req.d_theta,
+            standoff: req.standoff,
+            up,
+            cone: req.approach_cone,
+        };
+        // One checker for the whole plan: building a local crop costs more than a search.
+        let checker = CollisionChecker::new(mesh, self.support_plane(&up));
+        let mut accepted: Vec<PlannedGrasp> = Vec::new();
+        let mut accepted_contacts: Vec<[Contact; 2]> = Vec::new();
+        let mut queue: std::collections::BinaryHeap<Ranked> =
+            order.into_iter().map(|(i, v)| Ranked(v, i)).collect();
+        let full_params = RobustParams {
+            seed: req.seed,
+            ..req.score.robust_params()
+        };
+        while let Some(Ranked(score, i)) = queue.pop() {
+            if accepted.len() >= req.top || self.cancelled() {
+                break;
+            }
+            if !complete[i] {
+                let p = RobustParams {
+                    seed: full_params.seed.wrapping_add(i as u64),
+                    ..full_params
+                };
+                let full =
+                    crate::metrics::robust_force_closure(mesh, &grasps[i], req.score.mu, &p).p;
+                complete[i] = true;
+                stats.completed += 1;
+                if qualifies(req, full) {
+                    queue.push(Ranked(full, i));
+                }
+                continue;
+            }
+            let c = &cands[i];
+            if accepted_contacts
+                .iter()
+                .any(|a| same_grasp(a, c, req.nms_distance, req.nms_angle))
+            {
+                stats.suppressed += 1;
+                continue;
+            }
+            stats.approach_searched += 1;
+            let found = search_approach(&checker, &req.gripper, c, &ap);
+            self.progress(
+                PlanPhase::ApproachSearched,
+                stats.approach_searched,
+                req.top,
+            );
+            let Some((approach, pose, opening)) = found else {
+                stats.all_approaches_collide += 1;
+                continue;
+            };
+            let grasp = Grasp {
+                contacts: *c,
+                tip_pose: pose,
+                opening,
+                normals_from: NormalsFrom::Mesh,
+                warnings: Vec::new(),
+            };
+            let mut s = req.score.clone();
+            s.seed = req.seed.wrapping_add(i as u64);
+            let metrics = score_grasp(mesh, &grasp, i, &s);
+            let planned =
+                PlannedGrasp::new(accepted.len() + 1, i, score, &grasp, approach, metrics);
+            (self.on_event)(&PlanEvent::Grasp(Box::new(planned.clone())));
+            accepted_contacts.push(*c);
+            accepted.push(planned);
+        }
+        accepted
+    }
+}
+
 /// Plans grasps of `mesh` (see the module docs). `on_event` receives progress and each grasp
 /// as soon as it is final; `cancel` stops the work (the result then says `cancelled`).
+///
+/// The phases, each timed in the result's stats: sample the candidates, score them with the
+/// primary metric, rank those that qualify, and search the approaches of the best until
+/// `top` grasps are found.
 pub fn plan(
     mesh: &Mesh,
     req: &PlanRequest,
@@ -95,210 +361,60 @@ pub fn plan(
 ) -> Result<PlanResult, PlanError> {
     req.validate()?;
     let t0 = Instant::now();
-    let gripper = &req.gripper;
-    let up = -Vector3::from(req.score.gravity_direction).normalize();
+    let run = Planning {
+        mesh,
+        req,
+        on_event,
+        cancel,
+    };
     let mut stats = PlanStats::default();
-
-    // 1. Candidates.
-    let sp = SamplerParams {
-        kind: req.sampler,
-        count: req.candidates,
-        min_distance: gripper.min_opening.max(1e-4),
-        max_distance: gripper.max_opening,
-        mu: req.score.mu,
-        seed: req.seed,
-        attempts_per_candidate: req.attempts_per_candidate,
-    };
-    let sampled = |done: usize| {
-        on_event(&PlanEvent::Progress {
-            phase: PlanPhase::Sampled,
-            done,
-            total: req.candidates,
-        })
-    };
-    let (cands, sstats) = sampler::sample_candidates_with_progress(mesh, &sp, cancel, &sampled);
-    stats.sampled = sstats;
-    stats.sample_s = t0.elapsed().as_secs_f64();
-    let finish = |grasps: Vec<PlannedGrasp>, reason: Option<EmptyReason>, mut stats: PlanStats| {
+    let finish = |grasps: Vec<PlannedGrasp>, reason: EmptyReason, mut stats: PlanStats| {
         stats.total_s = t0.elapsed().as_secs_f64();
-        let cancelled = cancel.load(Ordering::Relaxed);
         Ok(PlanResult {
-            reason: if grasps.is_empty() { reason } else { None },
+            reason: if grasps.is_empty() {
+                Some(reason)
+            } else {
+                None
+            },
             grasps,
-            gripper: gripper.clone(),
+            gripper: req.gripper.clone(),
             stats,
-            cancelled,
+            cancelled: run.cancelled(),
         })
     };
-    if cancel.load(Ordering::Relaxed) {
-        return finish(Vec::new(), Some(EmptyReason::Cancelled), stats);
+
+    let cands = run.sample(&mut stats);
+    stats.sample_s = t0.elapsed().as_secs_f64();
+    if run.cancelled() {
+        return finish(Vec::new(), EmptyReason::Cancelled, stats);
     }
     if cands.is_empty() {
-        return finish(Vec::new(), Some(EmptyReason::NoCandidatesInReach), stats);
+        return finish(Vec::new(), EmptyReason::NoCandidatesInReach, stats);
     }
 
-    // 2. Score every candidate with the primary metric.
     let t1 = Instant::now();
-    let grasps: Vec<Grasp> = cands.iter().map(|c| contact_grasp(c, gripper)).collect();
-    let total = cands.len();
-    // Whether a candidate's score used every Monte Carlo sample (adaptive scoring stops early).
-    let mut complete = vec![true; total];
-    let scores: Vec<Option<f64>> = if req.metric == Metric::RobustForceClosure && req.adaptive {
-        let p = RobustParams {
-            seed: req.seed,
-            ..req.score.robust_params()
-        };
-        let keep = (4 * req.top).max(16);
-        let progress = |samples: usize| {
-            on_event(&PlanEvent::Progress {
-                phase: PlanPhase::Scored,
-                done: samples,
-                total: total * req.score.samples,
-            });
-        };
-        match adaptive::adaptive_rfc(mesh, &grasps, req.score.mu, &p, keep, cancel, &progress) {
-            Some(v) => {
-                stats.samples_used = v.iter().map(|x| x.1).sum();
-                for (done, x) in complete.iter_mut().zip(&v) {
-                    *done = x.1 >= req.score.samples;
-                }
-                v.into_iter().map(|x| Some(x.0)).collect()
-            }
-            None => vec![None; total],
-        }
-    } else {
-        let mut primary: ScoreSettings = req.score.clone();
-        primary.metrics = vec![req.metric];
-        let scored_count = AtomicUsize::new(0);
-        grasps
-            .par_iter()
-            .enumerate()
-            .map(|(i, g)| {
-                if cancel.load(Ordering::Relaxed) {
-                    return None;
-                }
-                let mut s = primary.clone();
-                s.seed = req.seed.wrapping_add(i as u64);
-                let v = oriented_score(&score_grasp(mesh, g, i, &s), req.metric);
-                let done = scored_count.fetch_add(1, Ordering::Relaxed) + 1;
-                if done % 64 == 0 || done == total {
-                    on_event(&PlanEvent::Progress {
-                        phase: PlanPhase::Scored,
-                        done,
-                        total,
-                    });
-                }
-                Some(v)
-            })
-            .collect()
-    };
-    stats.score_s = t1.elapsed().as_secs_f64();
-    if cancel.load(Ordering::Relaxed) {
-        return finish(Vec::new(), Some(EmptyReason::Cancelled), stats);
-    }
-    let mut order: Vec<(usize, f64)> = scores
+    let grasps: Vec<Grasp> = cands
         .iter()
-        .enumerate()
-        .filter_map(|(i, s)| s.map(|v| (i, v)))
+        .map(|c| contact_grasp(c, &req.gripper))
         .collect();
-    stats.scored = order.len();
-    let closed = |v: f64| match req.metric {
-        Metric::GravityResistance => v.is_finite(),
-        _ => v > 0.0,
-    };
-    stats.in_force_closure = cands
-        .iter()
-        .filter(|c| crate::metrics::line_test(c, req.score.mu).in_closure)
-        .count();
-    order.retain(|(_, v)| closed(*v) && req.min_score.is_none_or(|m| *v >= m));
-    if order.is_empty() {
-        return finish(Vec::new(), Some(EmptyReason::NoneInForceClosure), stats);
+    let scores = run.score(&grasps, &mut stats);
+    stats.score_s = t1.elapsed().as_secs_f64();
+    if run.cancelled() {
+        return finish(Vec::new(), EmptyReason::Cancelled, stats);
     }
 
-    // 3. Approach search, best first, with non-maximum suppression, until K grasps.
-    let t2 = Instant::now();
-    let plane = match &req.support_plane {
-        SupportPlaneSpec::Auto => Some(SupportPlane::under(mesh, &up)),
-        SupportPlaneSpec::None => None,
-        SupportPlaneSpec::Custom { point, normal } => Some(SupportPlane {
-            point: Point3::from(*point),
-            normal: Vector3::from(*normal).normalize(),
-        }),
-    };
-    let ap = ApproachParams {
-        d_theta: req.d_theta,
-        standoff: req.standoff,
-        up,
-        cone: req.approach_cone,
-    };
-    // One checker for the whole plan: building a local crop costs more than a search.
-    let checker = CollisionChecker::new(mesh, plane);
-    let mut accepted: Vec<PlannedGrasp> = Vec::new();
-    let mut accepted_contacts: Vec<[Contact; 2]> = Vec::new();
-    // Best first; ties by candidate index (deterministic). A candidate whose adaptive score is
-    // partial gets its full samples before it is searched, and goes back in the queue.
-    let mut queue: std::collections::BinaryHeap<Ranked> =
-        order.into_iter().map(|(i, v)| Ranked(v, i)).collect();
-    let full_params = RobustParams {
-        seed: req.seed,
-        ..req.score.robust_params()
-    };
-    while let Some(Ranked(score, i)) = queue.pop() {
-        if accepted.len() >= req.top || cancel.load(Ordering::Relaxed) {
-            break;
-        }
-        if !complete[i] {
-            let p = RobustParams {
-                seed: full_params.seed.wrapping_add(i as u64),
-                ..full_params
-            };
-            let full = crate::metrics::robust_force_closure(mesh, &grasps[i], req.score.mu, &p).p;
-            complete[i] = true;
-            stats.completed += 1;
-            if closed(full) && req.min_score.is_none_or(|m| full >= m) {
-                queue.push(Ranked(full, i));
-            }
-            continue;
-        }
-        let c = &cands[i];
-        if accepted_contacts
-            .iter()
-            .any(|a| same_grasp(a, c, req.nms_distance, req.nms_angle))
-        {
-            stats.suppressed += 1;
-            continue;
-        }
-        stats.approach_searched += 1;
-        let found = search_approach(&checker, gripper, c, &ap);
-        on_event(&PlanEvent::Progress {
-            phase: PlanPhase::ApproachSearched,
-            done: stats.approach_searched,
-            total: req.top,
-        });
-        let Some((approach, pose, opening)) = found else {
-            stats.all_approaches_collide += 1;
-            continue;
-        };
-        let grasp = Grasp {
-            contacts: *c,
-            tip_pose: pose,
-            opening,
-            normals_from: NormalsFrom::Mesh,
-            warnings: Vec::new(),
-        };
-        let mut s = req.score.clone();
-        s.seed = req.seed.wrapping_add(i as u64);
-        let metrics = score_grasp(mesh, &grasp, i, &s);
-        let planned = PlannedGrasp::new(accepted.len() + 1, i, score, &grasp, approach, metrics);
-        on_event(&PlanEvent::Grasp(Box::new(planned.clone())));
-        accepted_contacts.push(*c);
-        accepted.push(planned);
+    let order = run.rank(&cands, &scores.values, &mut stats);
+    if order.is_empty() {
+        return finish(Vec::new(), EmptyReason::NoneInForceClosure, stats);
     }
+
+    let t2 = Instant::now();
+    let accepted = run.search(&cands, &grasps, order, scores.complete, &mut stats);
     stats.approach_s = t2.elapsed().as_secs_f64();
-    let reason = if cancel.load(Ordering::Relaxed) {
+    let reason = if run.cancelled() {
         EmptyReason::Cancelled
     } else {
         EmptyReason::AllApproachesCollide
     };
-    finish(accepted, Some(reason), stats)
+    finish(accepted, reason, stats)
 }
