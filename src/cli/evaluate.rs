@@ -12,6 +12,7 @@ use super::output::{outln, CliError};
 use super::read_json;
 use super::score::GraspsFile;
 use super::table::{num, render};
+use graspd_core::mesh::Mesh;
 use graspd_core::metrics::stats::{roc_auc, spearman};
 use graspd_core::metrics::RobustMode;
 use graspd_core::score::{score_spec, Frame, GraspScore, Metric, ScoreSettings};
@@ -111,8 +112,41 @@ fn values(main: &GraspScore, com: &GraspScore, pose: &GraspScore) -> Values {
     }
 }
 
+/// The three scorings of every grasp: all metrics in the evaluation frame (`main`), gravity
+/// resistance about the centre of mass (`com`) and pose-mode robust force closure (`pose`).
+struct Settings {
+    main: ScoreSettings,
+    com: ScoreSettings,
+    pose: ScoreSettings,
+}
+
+/// Each metric's predictive power by name: Spearman's rho per group (ours and, where the
+/// file has every value, the report's), ROC AUC and the metric's direction.
+type Power = BTreeMap<String, BTreeMap<String, serde_json::Value>>;
+
+/// Scores the grasps of the file, measures each metric's predictive power, and prints both.
 pub fn run(a: Args) -> Result<(), CliError> {
     let file: GraspsFile = read_json(&a.grasps)?;
+    let settings = settings(&a, &file)?;
+    let (meshes, paths) = load_meshes(&a, &file)?;
+    let rows = score_rows(&file, &meshes, &paths, &settings)?;
+    let groups = groups(&rows);
+    let power = predictive_power(&rows, &groups);
+    if a.json {
+        let out = serde_json::json!({ "rows": rows, "predictive_power": power, "settings": settings.main });
+        outln!(
+            "{}",
+            serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?
+        )?;
+        return Ok(());
+    }
+    print_rows(&rows, &settings.main)?;
+    print_power(&groups, &power)
+}
+
+/// Phase 1: the score settings from the flags, with the file's `course_constants` (g, mass,
+/// mu, gamma, facets, the gripper's opening) in their place, in the `--eval-frame`.
+fn settings(a: &Args, file: &GraspsFile) -> Result<Settings, String> {
     let mut sa = a.metric_args.clone();
     let mut opening = a.opening.opening;
     if let Some(c) = &file.course_constants {
@@ -136,7 +170,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
             opening = *v;
         }
     }
-    let main_settings = ScoreSettings {
+    let main = ScoreSettings {
         default_opening: opening,
         ..sa.settings(
             vec![
@@ -149,20 +183,28 @@ pub fn run(a: Args) -> Result<(), CliError> {
             a.eval_frame,
         )
     };
-    main_settings.validate().map_err(|e| e.to_string())?;
-    let mut com_settings = main_settings.clone();
-    com_settings.frame = Frame::CenterOfMass;
-    com_settings.metrics = vec![Metric::GravityResistance];
-    let mut pose_settings = main_settings.clone();
-    pose_settings.metrics = vec![Metric::RobustForceClosure];
-    pose_settings.rfc_mode = RobustMode::Pose;
+    main.validate().map_err(|e| e.to_string())?;
+    let mut com = main.clone();
+    com.frame = Frame::CenterOfMass;
+    com.metrics = vec![Metric::GravityResistance];
+    let mut pose = main.clone();
+    pose.metrics = vec![Metric::RobustForceClosure];
+    pose.rfc_mode = RobustMode::Pose;
+    Ok(Settings { main, com, pose })
+}
 
+/// Phase 2: each grasp's mesh path (its `mesh`, or `<object>.obj`, in `--mesh-dir` or
+/// relative to the grasps file) and every distinct mesh, loaded once.
+fn load_meshes(
+    a: &Args,
+    file: &GraspsFile,
+) -> Result<(BTreeMap<PathBuf, Mesh>, Vec<PathBuf>), String> {
     let base = a
         .grasps
         .parent()
         .map(|p| p.to_path_buf())
         .unwrap_or_default();
-    let mut meshes: BTreeMap<PathBuf, graspd_core::mesh::Mesh> = BTreeMap::new();
+    let mut meshes: BTreeMap<PathBuf, Mesh> = BTreeMap::new();
     let mut paths = Vec::new();
     for (i, g) in file.grasps.iter().enumerate() {
         let name = g
@@ -183,6 +225,17 @@ pub fn run(a: Args) -> Result<(), CliError> {
         }
         paths.push(path);
     }
+    Ok((meshes, paths))
+}
+
+/// Phase 3: every grasp scored three ways (grasp `i` with seed `seed + i`), in parallel,
+/// beside its success rate over its `trials` and the report's values.
+fn score_rows(
+    file: &GraspsFile,
+    meshes: &BTreeMap<PathBuf, Mesh>,
+    paths: &[PathBuf],
+    settings: &Settings,
+) -> Result<Vec<Row>, String> {
     let scored: Vec<Result<Row, String>> = file
         .grasps
         .par_iter()
@@ -196,15 +249,15 @@ pub fn run(a: Args) -> Result<(), CliError> {
                 return Err(format!("grasp {i}: `trials` is empty"));
             }
             let mesh = &meshes[&paths[i]];
-            let run = |s: &graspd_core::score::ScoreSettings| {
+            let run = |s: &ScoreSettings| {
                 let mut s = s.clone();
                 s.seed = s.seed.wrapping_add(i as u64);
                 score_spec(mesh, &g.spec, i, &s).map_err(|e| format!("grasp {i}: {e}"))
             };
             let (m, c, p) = (
-                run(&main_settings)?,
-                run(&com_settings)?,
-                run(&pose_settings)?,
+                run(&settings.main)?,
+                run(&settings.com)?,
+                run(&settings.pose)?,
             );
             Ok(Row {
                 object: g.object.clone().unwrap_or_else(|| {
@@ -224,19 +277,29 @@ pub fn run(a: Args) -> Result<(), CliError> {
             })
         })
         .collect();
-    let rows: Vec<Row> = scored.into_iter().collect::<Result<_, _>>()?;
+    scored.into_iter().collect()
+}
 
-    // Predictive power.
+/// The groups the predictive power is measured on: `all` rows, then each object's (objects
+/// in file order, consecutive repeats merged).
+fn groups(rows: &[Row]) -> Vec<(String, Vec<&Row>)> {
     let mut objects: Vec<String> = rows.iter().map(|r| r.object.clone()).collect();
     objects.dedup();
     let mut groups: Vec<(String, Vec<&Row>)> = vec![("all".into(), rows.iter().collect())];
     for o in &objects {
         groups.push((o.clone(), rows.iter().filter(|r| &r.object == o).collect()));
     }
-    let mut power: BTreeMap<String, BTreeMap<String, serde_json::Value>> = BTreeMap::new();
+    groups
+}
+
+/// Phase 4: per metric of [`COLUMNS`], Spearman's rho with the success rate in each group
+/// (and the report's, where every row has its value), and the ROC AUC over all rows for
+/// success >= 50 % (scores oriented so that higher is better).
+fn predictive_power(rows: &[Row], groups: &[(String, Vec<&Row>)]) -> Power {
+    let mut power = Power::new();
     for (name, lower_better, f) in COLUMNS {
         let mut entry = BTreeMap::new();
-        for (g, rs) in &groups {
+        for (g, rs) in groups {
             let x: Vec<f64> = rs.iter().map(|r| f(&r.ours)).collect();
             let y: Vec<f64> = rs.iter().map(|r| r.success_rate).collect();
             entry.insert(format!("spearman_{g}"), serde_json::json!(spearman(&x, &y)));
@@ -266,15 +329,12 @@ pub fn run(a: Args) -> Result<(), CliError> {
         entry.insert("lower_is_better".into(), serde_json::json!(lower_better));
         power.insert(name.to_string(), entry);
     }
+    power
+}
 
-    if a.json {
-        let out = serde_json::json!({ "rows": rows, "predictive_power": power, "settings": main_settings });
-        outln!(
-            "{}",
-            serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?
-        )?;
-        return Ok(());
-    }
+/// Phase 5 (text): the table of every grasp's metrics beside the report's and the success
+/// rate, then the legend and the settings used.
+fn print_rows(rows: &[Row], main: &ScoreSettings) -> Result<(), CliError> {
     let rep = |r: &Row, k: &str| num(r.report.get(k).copied());
     let table: Vec<Vec<String>> = rows
         .iter()
@@ -320,9 +380,14 @@ pub fn run(a: Args) -> Result<(), CliError> {
     )?;
     outln!("\nGR = sum of finger force magnitudes (N, lower is better); FC = Ferrari-Canny (1/N); RFC = robust force closure.")?;
     outln!("Frame: {:?}; g = {} m/s^2, mass = {} kg, mu = {}, gamma = {}, {} facets, {} samples, sigma = {} m.\n",
-        main_settings.frame, main_settings.g, main_settings.mass, main_settings.mu, main_settings.gamma, main_settings.num_facets, main_settings.samples, main_settings.sigma)?;
+        main.frame, main.g, main.mass, main.mu, main.gamma, main.num_facets, main.samples, main.sigma)?;
+    Ok(())
+}
+
+/// Phase 6 (text): the table of each metric's predictive power.
+fn print_power(groups: &[(String, Vec<&Row>)], power: &Power) -> Result<(), CliError> {
     let mut head = vec!["metric".to_string()];
-    for (g, _) in &groups {
+    for (g, _) in groups {
         head.push(format!("rho {g}"));
         head.push(format!("report rho {g}"));
     }
@@ -337,7 +402,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
         .map(|(name, _, _)| {
             let e = &power[*name];
             let mut r = vec![name.to_string()];
-            for (g, _) in &groups {
+            for (g, _) in groups {
                 r.push(fmt(e.get(&format!("spearman_{g}"))));
                 r.push(fmt(e.get(&format!("report_spearman_{g}"))));
             }
