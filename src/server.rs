@@ -6,12 +6,12 @@
 //! requests finish within the shutdown grace, then aborts what is left and joins both servers.
 //!
 //! Both servers go through the same [`crate::middleware`]: one [`OpsLayer`] (request ids,
-//! tracing, request metrics, API keys, shutdown) and one accept loop per listener (plain TCP
-//! or TLS).
+//! tracing, request counts and latencies in the service's [`crate::telemetry`], API keys,
+//! shutdown) and one accept loop per listener (plain TCP or TLS).
 
 use crate::middleware::listener::Incoming;
 use crate::middleware::tls::{TlsAcceptors, TlsFiles};
-use crate::middleware::{auth::ApiKeys, metrics::RequestMetrics, Ops, OpsLayer, Transport};
+use crate::middleware::{auth::ApiKeys, Ops, OpsLayer, Transport};
 use crate::service::{
     MeshStore, ObjectStoreOptions, Service, ServiceConfig, ServiceError, StoreSpec, UploadMeta,
 };
@@ -198,9 +198,8 @@ pub async fn start_with(
         let n = preload(&service, dir).await?;
         tracing::info!(meshes = n, dir = %dir.display(), "preload done");
     }
-    let mut metrics = crate::rest::metrics::Metrics::new();
     let ops = Ops {
-        metrics: RequestMetrics::register(metrics.registry_mut()),
+        requests: service.telemetry().requests.clone(),
         keys: ApiKeys::new(&ops_config.api_keys),
         drain: Default::default(),
         errors: crate::middleware::ErrorRenderers {
@@ -237,8 +236,8 @@ pub async fn start_with(
         })
     };
     let http = {
-        let app = crate::rest::router_with_metrics(service.clone(), metrics)
-            .layer(OpsLayer::new(ops.clone(), Transport::Http));
+        let app =
+            crate::rest::router(service.clone()).layer(OpsLayer::new(ops.clone(), Transport::Http));
         let incoming = Incoming::start(
             http_listener,
             tls.as_ref().map(|t| t.http.clone()),

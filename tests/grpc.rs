@@ -9,7 +9,6 @@ use futures::StreamExt;
 use graspd::grpc::proto::grasp_planner_client::GraspPlannerClient;
 use graspd::grpc::proto::{self, plan_grasps_event::Event, score_grasps_response::Result as Item};
 use graspd::server::{OpsConfig, Running};
-use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 use tonic::transport::Channel;
 use tonic::{Code, Status};
@@ -704,7 +703,7 @@ async fn dropping_a_plan_stream_cancels_the_planner() {
         samples: Some(5000),
         ..Default::default()
     });
-    let stats = fx.running.service.pool().stats();
+    let stats = &fx.running.service.telemetry().compute;
     let mut stream = fx
         .client
         .clone()
@@ -714,10 +713,10 @@ async fn dropping_a_plan_stream_cancels_the_planner() {
         .into_inner();
     let first = stream.message().await.unwrap().expect("a first event");
     assert!(matches!(first.event, Some(Event::Progress(_))), "{first:?}");
-    assert!(stats.jobs_in_flight.load(Ordering::Relaxed) >= 1);
+    assert!(stats.jobs_in_flight.get() >= 1);
     drop(stream);
     let t0 = Instant::now();
-    while stats.jobs_in_flight.load(Ordering::Relaxed) > 0 {
+    while stats.jobs_in_flight.get() > 0 {
         assert!(
             t0.elapsed() < Duration::from_secs(3),
             "the planner still runs {:?} after the stream was dropped",

@@ -16,7 +16,6 @@ use graspd_core::mesh::MeshLimits;
 use reqwest::header::{ACCEPT, CONTENT_TYPE, RETRY_AFTER};
 use reqwest::StatusCode;
 use serde_json::{json, Value};
-use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 use tonic::transport::Channel;
 use tonic::Code;
@@ -75,8 +74,8 @@ impl Server {
         page["meshes"][0]["id"].as_str().unwrap().to_string()
     }
 
-    fn stats(&self) -> &graspd::service::ComputeStats {
-        self.running.service.pool().stats()
+    fn stats(&self) -> &graspd::telemetry::ComputeFamilies {
+        &self.running.service.telemetry().compute
     }
 
     /// Waits until no compute job runs or waits and no request holds a ticket.
@@ -84,11 +83,7 @@ impl Server {
         let t0 = Instant::now();
         loop {
             let s = self.stats();
-            let (running, queued, admitted) = (
-                s.running.load(Ordering::Relaxed),
-                s.queued.load(Ordering::Relaxed),
-                s.admitted.load(Ordering::Relaxed),
-            );
+            let (running, queued, admitted) = (s.running.get(), s.queued.get(), s.admitted.get());
             if running == 0 && queued == 0 && admitted == 0 {
                 return;
             }
@@ -184,10 +179,7 @@ async fn wait_running_and_queued(s: &Server) {
     let t0 = Instant::now();
     loop {
         let st = s.stats();
-        let (running, queued) = (
-            st.running.load(Ordering::Relaxed),
-            st.queued.load(Ordering::Relaxed),
-        );
+        let (running, queued) = (st.running.get(), st.queued.get());
         if running == 1 && queued == 1 {
             return;
         }
@@ -249,8 +241,8 @@ async fn overload_is_refused_at_once_and_ops_stay_responsive() {
     }
     assert_eq!(streams.len(), 2);
     assert_eq!(refused, 6);
-    assert_eq!(s.stats().admitted.load(Ordering::Relaxed), 2);
-    assert_eq!(s.stats().rejected_total.load(Ordering::Relaxed), 6);
+    assert_eq!(s.stats().admitted.get(), 2);
+    assert_eq!(s.stats().rejected.get(), 6);
     assert_ops_answer_fast(&s).await;
     // One admitted plan computes, the other waits for the thread; closing their streams
     // cancels them.
@@ -290,7 +282,7 @@ async fn overload_is_refused_at_once_and_ops_stay_responsive() {
     wait_running_and_queued(&s).await;
     drop(streams);
     s.wait_idle(Duration::from_secs(10)).await;
-    assert_eq!(s.stats().rejected_total.load(Ordering::Relaxed), 12);
+    assert_eq!(s.stats().rejected.get(), 12);
     s.stop().await;
 }
 
@@ -565,9 +557,17 @@ async fn deadlines_end_plans_on_both_transports_and_free_the_pool() {
     assert_eq!(code, Code::DeadlineExceeded);
     assert!(t0.elapsed() < Duration::from_secs(5), "{:?}", t0.elapsed());
     s.wait_idle(Duration::from_secs(5)).await;
-    assert!(s.stats().deadline_exceeded_total.load(Ordering::Relaxed) >= 3);
+    assert!(
+        s.running
+            .service
+            .telemetry()
+            .service
+            .deadline_exceeded
+            .get()
+            >= 3
+    );
     let by_op = s.stats().busy_seconds_by_op();
-    let names: Vec<_> = by_op.iter().map(|(op, _)| *op).collect();
+    let names: Vec<_> = by_op.iter().map(|(op, _)| op.as_str()).collect();
     assert_eq!(names, ["score", "plan", "parse"]);
     assert!(by_op[1].1 > 0.0 && by_op[2].1 > 0.0, "{by_op:?}");
 

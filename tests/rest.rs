@@ -767,14 +767,9 @@ async fn closing_a_plan_stream_cancels_the_plan() {
 
 /// Whether the compute pool drains (a bounded wait, not a timing assertion).
 async fn wait_idle(s: &Server) -> bool {
-    let pool = s.running.service.pool().clone();
+    let compute = s.running.service.telemetry().compute.clone();
     for _ in 0..1200 {
-        if pool
-            .stats()
-            .jobs_in_flight
-            .load(std::sync::atomic::Ordering::Relaxed)
-            == 0
-        {
+        if compute.jobs_in_flight.get() == 0 {
             return true;
         }
         tokio::time::sleep(Duration::from_millis(100)).await;

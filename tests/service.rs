@@ -12,7 +12,6 @@ use graspd_core::planner::PlanRequest;
 use graspd_core::score::{Metric, ScoreSettings};
 use graspd_core::shapes;
 use nalgebra::Vector3;
-use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -442,10 +441,10 @@ async fn dropping_a_plan_stream_frees_the_pool() {
         .unwrap();
     let first = stream.next().await;
     assert!(matches!(first, Some(Ok(PlanStreamEvent::Progress { .. }))));
-    assert_eq!(s.pool().stats().jobs_in_flight.load(Ordering::Relaxed), 1);
+    assert_eq!(s.telemetry().compute.jobs_in_flight.get(), 1);
     drop(stream);
     let t0 = Instant::now();
-    while s.pool().stats().jobs_in_flight.load(Ordering::Relaxed) != 0 {
+    while s.telemetry().compute.jobs_in_flight.get() != 0 {
         assert!(
             t0.elapsed() < Duration::from_secs(20),
             "the cancelled plan still holds the pool"

@@ -7,7 +7,8 @@
 //!   in a tracing span (`transport`, `method`, `path`, `route`, `request_id`) and echoes the
 //!   id in the response headers;
 //! - checks the bearer token when API keys are configured ([`auth`]);
-//! - counts the request and times it until its response body ends ([`metrics`]);
+//! - counts the request and times it until its response body ends ([`record`], in the
+//!   request families of [`crate::telemetry`]);
 //! - ends it when the shutdown grace has passed ([`shutdown`]).
 //!
 //! [`listener`] and [`tls`] are the connection side: one accept loop per listener (plain TCP
@@ -15,12 +16,13 @@
 
 pub mod auth;
 pub mod listener;
-pub mod metrics;
+pub mod record;
 pub mod request_id;
 pub mod shutdown;
 pub mod tls;
 
 use crate::service::ServiceError;
+use crate::telemetry::RequestFamilies;
 use axum::http::{HeaderMap, Request, Response};
 use bytes::Bytes;
 use futures::future::BoxFuture;
@@ -94,8 +96,8 @@ pub struct ErrorRenderers {
 /// What the layer shares across requests and transports.
 #[derive(Clone)]
 pub struct Ops {
-    /// Request counters and latency histograms.
-    pub metrics: metrics::RequestMetrics,
+    /// The request families (counters and latency histograms).
+    pub requests: RequestFamilies,
     /// Accepted API keys (none: auth off).
     pub keys: auth::ApiKeys,
     /// The shutdown switches.
@@ -205,12 +207,12 @@ where
                     .extensions()
                     .get::<RouteLabel>()
                     .map_or_else(|| UNMATCHED.to_string(), |r| r.0.clone()),
-                Transport::Grpc => metrics::grpc_route(&path, res.headers(), routed),
+                Transport::Grpc => record::grpc_route(&path, res.headers(), routed),
             };
             let span = tracing::Span::current();
             span.record("route", route.as_str());
             let status = if grpc {
-                metrics::grpc_status(res.headers())
+                record::grpc_status(res.headers())
             } else {
                 Some(res.status().as_str().to_string())
             };
@@ -219,8 +221,8 @@ where
             let body = res.body_mut();
             body.span = span;
             body.abort = Some(Box::pin(ops.drain.requests_aborted()));
-            body.record = Some(metrics::Record {
-                metrics: ops.metrics.clone(),
+            body.record = Some(record::Record {
+                requests: ops.requests.clone(),
                 transport,
                 grpc,
                 route,
@@ -256,11 +258,11 @@ enum Inner<B> {
 }
 
 /// The response body of [`OpsService`]: the inner body (or the layer's own answer), which
-/// records the request's metrics when it ends (or is dropped) and ends early when the
+/// records the request when it ends (or is dropped) and ends early when the
 /// shutdown grace has passed.
 pub struct OpsBody<B> {
     inner: Inner<B>,
-    record: Option<metrics::Record>,
+    record: Option<record::Record>,
     abort: Option<Pin<Box<WaitForCancellationFutureOwned>>>,
     span: tracing::Span,
 }
@@ -354,7 +356,7 @@ where
                     Poll::Ready(Some(Ok(frame))) => {
                         if let (Some(t), Some(r)) = (frame.trailers_ref(), this.record.as_mut()) {
                             if r.grpc {
-                                r.status = metrics::grpc_status(t).or(r.status.take());
+                                r.status = record::grpc_status(t).or(r.status.take());
                             }
                         }
                         Poll::Ready(Some(Ok(frame)))

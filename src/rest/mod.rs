@@ -1,6 +1,6 @@
 //! The REST adapter of `graspd serve` (axum): thin handlers over the [`Service`], JSON with
-//! the proto's field names, RFC 9457 problem documents for every error, Prometheus metrics
-//! and an OpenAPI 3.1 document generated from the code.
+//! the proto's field names, RFC 9457 problem documents for every error, the Prometheus
+//! exposition of [`crate::telemetry`] and an OpenAPI 3.1 document generated from the code.
 //!
 //! | route | answer |
 //! | --- | --- |
@@ -11,7 +11,7 @@
 //! | `POST /v1/meshes/{id}/score` | 200 `{"results": [ScoreItem]}`, or NDJSON `ScoreItem`s |
 //! | `POST /v1/meshes/{id}/plan` | 200 `{"grasps": [...], "summary": {...}}`, or NDJSON `PlanStreamEvent`s |
 //! | `GET /healthz`, `GET /readyz` | 200 / 503 |
-//! | `GET /metrics` | Prometheus text 0.0.4 |
+//! | `GET /metrics` | Prometheus text 0.0.4 (OpenMetrics 1.0 when `Accept` asks for it) |
 //! | `GET /openapi.json` | the OpenAPI document |
 //!
 //! NDJSON streams are chosen with `Accept: application/x-ndjson`; closing the connection
@@ -21,7 +21,6 @@ pub mod extract;
 pub mod grasps;
 pub mod json;
 pub mod meshes;
-pub mod metrics;
 pub mod openapi;
 pub mod ops;
 pub mod problem;
@@ -31,29 +30,20 @@ use axum::extract::DefaultBodyLimit;
 use axum::http::{Method, Uri};
 use axum::routing::{get, post};
 use axum::Router;
-use std::sync::Arc;
 
 /// What the handlers share.
 #[derive(Clone)]
 pub struct AppState {
-    /// The service.
+    /// The service (with its telemetry, which `/metrics` renders).
     pub service: Service,
-    /// The metrics registry.
-    pub metrics: Arc<metrics::Metrics>,
     /// The OpenAPI document, serialised once.
     pub openapi: axum::body::Bytes,
 }
 
 /// The HTTP router.
 pub fn router(service: Service) -> Router {
-    router_with_metrics(service, metrics::Metrics::new())
-}
-
-/// The HTTP router with a metrics registry that a caller has registered its own metrics in.
-pub fn router_with_metrics(service: Service, metrics: metrics::Metrics) -> Router {
     let state = AppState {
         service,
-        metrics: Arc::new(metrics),
         openapi: openapi::document_json().into(),
     };
     let api = Router::new()
@@ -74,7 +64,7 @@ pub fn router_with_metrics(service: Service, metrics: metrics::Metrics) -> Route
         .route("/readyz", get(ops::readyz))
         .route("/metrics", get(ops::metrics))
         .route("/openapi.json", get(ops::openapi))
-        // The route template, for the request metrics of `crate::middleware`.
+        // The route template, the `route` label of the requests `crate::middleware` counts.
         .route_layer(axum::middleware::from_fn(crate::middleware::matched_path))
         .fallback(no_route)
         .with_state(state);

@@ -1,9 +1,10 @@
-//! Operations routes: liveness, readiness, metrics and the OpenAPI document.
+//! Operations routes: liveness, readiness, the Prometheus exposition and the OpenAPI
+//! document.
 
-use super::metrics::Format;
 use super::problem::Problem;
 use super::AppState;
 use crate::service::ServiceError;
+use crate::telemetry::Format;
 use axum::extract::State;
 use axum::http::{header, HeaderMap, HeaderValue};
 use axum::response::{IntoResponse, Response};
@@ -52,14 +53,18 @@ pub async fn readyz(State(app): State<AppState>) -> Result<Json<Status>, Problem
     }
 }
 
-/// Metrics in the Prometheus text format 0.0.4 (OpenMetrics 1.0 when asked for).
+/// Metrics in the Prometheus text format 0.0.4 (OpenMetrics 1.0 when asked for): the
+/// service's [`crate::telemetry::Telemetry`], whose module documentation lists every family.
 ///
-/// Store: `graspd_meshes_stored`, `graspd_mesh_bytes_stored`, `graspd_store_up`; cache:
+/// Requests: `graspd_requests_total`, `graspd_request_duration_seconds`; store:
+/// `graspd_meshes_stored`, `graspd_mesh_bytes_stored`, `graspd_store_up`; cache:
 /// `graspd_cache_hits_total`, `graspd_cache_misses_total`, `graspd_cache_entries`,
 /// `graspd_cache_bytes`, `graspd_mesh_parses_total`; compute pool:
 /// `graspd_compute_jobs_in_flight`, `graspd_compute_jobs_total`,
 /// `graspd_compute_jobs_panicked_total`, `graspd_compute_busy_seconds_total`,
-/// `graspd_compute_threads`; `graspd_ready`.
+/// `graspd_compute_admitted`, `graspd_compute_queued`, `graspd_compute_running`,
+/// `graspd_compute_rejected_total`, `graspd_compute_op_seconds_total`,
+/// `graspd_compute_threads`; `graspd_deadline_exceeded_total`, `graspd_ready`.
 #[utoipa::path(
     get,
     path = "/metrics",
@@ -77,7 +82,8 @@ pub async fn readyz(State(app): State<AppState>) -> Result<Json<Status>, Problem
 pub async fn metrics(State(app): State<AppState>, headers: HeaderMap) -> Result<Response, Problem> {
     let format = Format::from_accept(headers.get(header::ACCEPT).and_then(|a| a.to_str().ok()));
     let text = app
-        .metrics
+        .service
+        .telemetry()
         .render(&app.service, format)
         .await
         .map_err(|e| ServiceError::internal(format!("cannot encode the metrics: {e}")))?;

@@ -3,8 +3,8 @@
 //! single-flight `try_get_with`).
 
 use super::types::MeshId;
+use crate::telemetry::CacheFamilies;
 use graspd_core::mesh::Mesh;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 /// Heap bytes of a parsed mesh, linear in its vertices and triangles: 92 B per vertex and
@@ -18,38 +18,22 @@ pub fn mesh_weight(mesh: &Mesh) -> u64 {
     1024 + v * 92 + t * 268
 }
 
-/// Hit and miss counters of the cache.
-#[derive(Debug, Default)]
-pub struct CacheStats {
-    /// Lookups answered from the cache.
-    pub hits: AtomicU64,
-    /// Lookups that parsed the mesh.
-    pub misses: AtomicU64,
-}
-
-/// A bounded cache of parsed meshes by id.
+/// A bounded cache of parsed meshes by id, counting its hits and misses.
 #[derive(Clone)]
 pub struct MeshCache {
     cache: moka::future::Cache<MeshId, Arc<Mesh>>,
-    stats: Arc<CacheStats>,
+    families: CacheFamilies,
 }
 
 impl MeshCache {
-    /// A cache holding at most about `max_bytes` of parsed meshes.
-    pub fn new(max_bytes: u64) -> Self {
+    /// A cache holding at most about `max_bytes` of parsed meshes, counting its lookups in
+    /// `families`.
+    pub fn new(max_bytes: u64, families: CacheFamilies) -> Self {
         let cache = moka::future::Cache::builder()
             .max_capacity(max_bytes)
             .weigher(|_k: &MeshId, m: &Arc<Mesh>| mesh_weight(m).min(u32::MAX as u64) as u32)
             .build();
-        Self {
-            cache,
-            stats: Arc::default(),
-        }
-    }
-
-    /// The counters.
-    pub fn stats(&self) -> &CacheStats {
-        &self.stats
+        Self { cache, families }
     }
 
     /// Entries and their weighted size (bytes), after pending maintenance.
@@ -65,10 +49,10 @@ impl MeshCache {
         F: std::future::Future<Output = Result<Arc<Mesh>, E>>,
     {
         if let Some(m) = self.cache.get(id).await {
-            self.stats.hits.fetch_add(1, Ordering::Relaxed);
+            self.families.hits.inc();
             return Ok(m);
         }
-        self.stats.misses.fetch_add(1, Ordering::Relaxed);
+        self.families.misses.inc();
         self.cache.try_get_with(id.clone(), load).await
     }
 

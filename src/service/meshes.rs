@@ -6,8 +6,8 @@ use super::types::{
     ListMeshesRequest, MeshId, MeshInfo, MeshPage, DEFAULT_PAGE_SIZE, MAX_PAGE_SIZE,
 };
 use super::{RequestContext, Service, ServiceError};
+use crate::telemetry::Op;
 use graspd_core::mesh::{LoadOptions, Mesh};
-use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -118,11 +118,11 @@ impl Service {
                 limits: this.inner.config.mesh_limits,
                 name: Some(info.name.clone()).filter(|n| !n.is_empty()),
             };
-            this.inner.parses.fetch_add(1, Ordering::Relaxed);
+            this.inner.telemetry.service.parses.inc();
             let mesh = this
                 .inner
                 .pool
-                .run("parse", move || Mesh::load_bytes(&bytes, &opts))
+                .run(Op::Parse, move || Mesh::load_bytes(&bytes, &opts))
                 .await??;
             Ok::<_, ServiceError>(Arc::new(mesh))
         };

@@ -16,10 +16,11 @@
 //! a plan ends with its summary), so the adapters only convert; [`collect_scores`] and
 //! [`collect_plan`] gather them for a one-document answer.
 //!
-//! It owns the mesh store ([`MeshStore`]), the parsed-mesh cache ([`MeshCache`]) and the
-//! compute pool ([`ComputePool`]). Compute runs only on the pool; results come back through
-//! bounded channels or the coalescing [`EventQueue`], so a slow client slows only its own
-//! stream, and a dropped stream stops its computation.
+//! It owns the mesh store ([`MeshStore`]), the parsed-mesh cache ([`MeshCache`]), the
+//! compute pool ([`ComputePool`]) and its [`Telemetry`], whose families the pool, the cache
+//! and the service count in as things happen. Compute runs only on the pool; results come
+//! back through bounded channels or the coalescing [`EventQueue`], so a slow client slows
+//! only its own stream, and a dropped stream stops its computation.
 
 mod cache;
 mod compute;
@@ -33,8 +34,8 @@ pub mod store;
 mod types;
 mod upload;
 
-pub use cache::{mesh_weight, CacheStats, MeshCache};
-pub use compute::{ComputePool, ComputeStats, Ticket, OPS};
+pub use cache::{mesh_weight, MeshCache};
+pub use compute::{ComputePool, Ticket};
 pub use error::{ErrorKind, KindCodes, ServiceError, CLIENT_CLOSED_REQUEST};
 pub use events::EventQueue;
 pub use limits::{RequestContext, RequestLimits};
@@ -49,8 +50,8 @@ pub use types::{
     MAX_PAGE_SIZE,
 };
 
+use crate::telemetry::Telemetry;
 use graspd_core::mesh::MeshLimits;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -102,17 +103,19 @@ struct Inner {
     cache: MeshCache,
     pool: ComputePool,
     ready: tokio::sync::watch::Sender<bool>,
-    parses: AtomicU64,
+    telemetry: Telemetry,
     /// Striped locks serialising the commits of one content address (concurrent uploads of
     /// the same mesh parse and store it once).
     commit_locks: Vec<tokio::sync::Mutex<()>>,
 }
 
 impl Service {
-    /// A service over `store`.
+    /// A service over `store`, with its own [`Telemetry`] (every family registered, nothing
+    /// exposed until an adapter renders it: [`Service::telemetry`]).
     pub fn new(config: ServiceConfig, store: Arc<dyn MeshStore>) -> Result<Self, ServiceError> {
-        let pool = ComputePool::new(config.compute_threads)?;
-        let cache = MeshCache::new(config.cache_bytes);
+        let telemetry = Telemetry::new();
+        let pool = ComputePool::new(config.compute_threads, telemetry.compute.clone())?;
+        let cache = MeshCache::new(config.cache_bytes, telemetry.cache.clone());
         Ok(Self {
             inner: Arc::new(Inner {
                 limits: config.limits,
@@ -121,7 +124,7 @@ impl Service {
                 cache,
                 pool,
                 ready: tokio::sync::watch::Sender::new(false),
-                parses: AtomicU64::new(0),
+                telemetry,
                 commit_locks: (0..64).map(|_| tokio::sync::Mutex::new(())).collect(),
             }),
         })
@@ -153,11 +156,7 @@ impl Service {
 
     /// A `DeadlineExceeded` for a request started at `start`, counted.
     pub(crate) fn deadline_exceeded(&self, start: Instant) -> ServiceError {
-        self.inner
-            .pool
-            .stats()
-            .deadline_exceeded_total
-            .fetch_add(1, Ordering::Relaxed);
+        self.inner.telemetry.service.deadline_exceeded.inc();
         ServiceError::DeadlineExceeded {
             elapsed: start.elapsed(),
         }
@@ -178,9 +177,16 @@ impl Service {
         &self.inner.pool
     }
 
+    /// Its families: the compute pool's, the cache's, its own (parses, deadlines exceeded,
+    /// readiness) and those the transports' middleware counts requests in; `GET /metrics`
+    /// renders them ([`Telemetry::render`]).
+    pub fn telemetry(&self) -> &Telemetry {
+        &self.inner.telemetry
+    }
+
     /// Meshes parsed from the store so far (cache misses that really parsed).
     pub fn parses(&self) -> u64 {
-        self.inner.parses.load(Ordering::Relaxed)
+        self.inner.telemetry.service.parses.get()
     }
 
     /// The commit lock of a content address.
@@ -199,8 +205,9 @@ impl Service {
         self.inner.ready.subscribe()
     }
 
-    /// Sets readiness.
+    /// Sets readiness (and `graspd_ready`).
     pub fn set_ready(&self, ready: bool) {
         self.inner.ready.send_replace(ready);
+        self.inner.telemetry.service.ready.set(i64::from(ready));
     }
 }

@@ -3,6 +3,7 @@
 use super::events::EventQueue;
 use super::types::{PlanCall, PlanStreamEvent, PlanSummary};
 use super::{RequestContext, Service, ServiceError};
+use crate::telemetry::Op;
 use futures::stream::{BoxStream, Stream, StreamExt};
 use graspd_core::planner::PlannedGrasp;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -45,7 +46,7 @@ impl Service {
         let req = call.request;
         let pool = self.inner.pool.clone();
         let job = async move {
-            pool.run("plan", move || {
+            pool.run(Op::Plan, move || {
                 if c.load(Ordering::Relaxed) {
                     return;
                 }
@@ -97,11 +98,7 @@ impl Service {
                     if !q.fail(ServiceError::DeadlineExceeded { elapsed: start.elapsed() }) {
                         return;
                     }
-                    this.inner
-                        .pool
-                        .stats()
-                        .deadline_exceeded_total
-                        .fetch_add(1, Ordering::Relaxed);
+                    this.inner.telemetry.service.deadline_exceeded.inc();
                 }
             }
         });

@@ -2,6 +2,7 @@
 
 use super::types::{ItemError, ScoreItem, ScoreRequest};
 use super::{ErrorKind, RequestContext, Service, ServiceError, Ticket};
+use crate::telemetry::Op;
 use futures::stream::{BoxStream, FuturesUnordered, Stream, StreamExt};
 use std::sync::Arc;
 use std::time::Instant;
@@ -53,7 +54,7 @@ impl Service {
                         break;
                     };
                     let (mesh, settings) = (mesh.clone(), settings.clone());
-                    let job = pool.run("score", move || {
+                    let job = pool.run(Op::Score, move || {
                         graspd_core::score::score_spec(&mesh, &spec, i, &settings)
                     });
                     running.push(async move { (i, job.await) });

@@ -5,6 +5,7 @@
 
 use super::types::{MeshId, MeshInfo, UploadMeta};
 use super::{RequestContext, Service, ServiceError};
+use crate::telemetry::Op;
 use bytes::Bytes;
 use futures::{Stream, StreamExt};
 use graspd_core::mesh::{LoadOptions, Mesh, MeshFormat, Units};
@@ -140,7 +141,7 @@ impl Service {
         let _ticket = self.admit()?;
         let parse = self
             .pool()
-            .run("parse", move || Mesh::load_bytes(&bytes, &opts));
+            .run(Op::Parse, move || Mesh::load_bytes(&bytes, &opts));
         // Past the deadline the parse future is dropped: a parse still queued is skipped.
         let mesh = match tokio::time::timeout_at(deadline, parse).await {
             Ok(r) => r??,

@@ -1,79 +1,21 @@
-//! Request metrics of both transports, registered in the `/metrics` registry:
+//! What the layer records of each request when its response body ends (or is dropped): its
+//! route label, its status and its latency, counted in the request families of
+//! [`crate::telemetry`] (`graspd_requests_total`, `graspd_request_duration_seconds`), and
+//! its `request done` log line.
 //!
-//! - `graspd_requests_total{transport, route, status}` (counter): requests answered; `route`
-//!   is the route template (`/v1/meshes/{id}/score`) or the gRPC method
-//!   (`/graspd.v1.GraspPlanner/ScoreGrasps`), `unmatched` for unknown paths and requests
-//!   rejected before routing; `status` is the HTTP status code or the gRPC code name (`OK`,
-//!   `UNAUTHENTICATED`, ...; `CANCELLED` when the client went away mid-stream);
-//! - `graspd_request_duration_seconds{transport, route}` (histogram): from the request's
-//!   arrival until its response body ended (streams included).
+//! `route` is the route template (`/v1/meshes/{id}/score`) or the gRPC method
+//! (`/graspd.v1.GraspPlanner/ScoreGrasps`), `unmatched` for unknown paths and requests
+//! rejected before routing; `status` is the HTTP status code or the gRPC code name (`OK`,
+//! `UNAUTHENTICATED`, ...; `CANCELLED` when the client went away mid-stream).
 
 use super::Transport;
+use crate::telemetry::RequestFamilies;
 use axum::http::HeaderMap;
-use prometheus_client::encoding::EncodeLabelSet;
-use prometheus_client::metrics::counter::Counter;
-use prometheus_client::metrics::family::Family;
-use prometheus_client::metrics::histogram::{exponential_buckets, Histogram};
-use prometheus_client::registry::Registry;
 use std::time::Instant;
-
-#[derive(Debug, Clone, Hash, PartialEq, Eq, EncodeLabelSet)]
-struct RequestLabels {
-    transport: &'static str,
-    route: String,
-    status: String,
-}
-
-#[derive(Debug, Clone, Hash, PartialEq, Eq, EncodeLabelSet)]
-struct RouteLabels {
-    transport: &'static str,
-    route: String,
-}
-
-type Durations = Family<RouteLabels, Histogram, fn() -> Histogram>;
-
-fn histogram() -> Histogram {
-    // 1 ms .. ~150 s.
-    Histogram::new(exponential_buckets(0.001, 2.5, 14))
-}
-
-/// The request metric families (cheap to clone: the families are shared).
-#[derive(Debug, Clone)]
-pub struct RequestMetrics {
-    requests: Family<RequestLabels, Counter>,
-    durations: Durations,
-}
-
-impl Default for RequestMetrics {
-    fn default() -> Self {
-        Self {
-            requests: Family::default(),
-            durations: Family::new_with_constructor(histogram as fn() -> Histogram),
-        }
-    }
-}
-
-impl RequestMetrics {
-    /// New families, registered in `registry`.
-    pub fn register(registry: &mut Registry) -> Self {
-        let m = Self::default();
-        registry.register(
-            "graspd_requests",
-            "Requests answered, by transport, route template and status (HTTP status code or gRPC code name)",
-            m.requests.clone(),
-        );
-        registry.register(
-            "graspd_request_duration_seconds",
-            "Request latency, from the request's arrival until its response body ended (streams included)",
-            m.durations.clone(),
-        );
-        m
-    }
-}
 
 /// One request's pending measurement (finished when its body ends or is dropped).
 pub(crate) struct Record {
-    pub(crate) metrics: RequestMetrics,
+    pub(crate) requests: RequestFamilies,
     pub(crate) transport: Transport,
     pub(crate) grpc: bool,
     pub(crate) route: String,
@@ -92,22 +34,8 @@ impl Record {
             .or(self.status)
             .unwrap_or_else(|| "UNKNOWN".to_string());
         let elapsed = self.started.elapsed();
-        let transport = self.transport.as_str();
-        self.metrics
-            .requests
-            .get_or_create(&RequestLabels {
-                transport,
-                route: self.route.clone(),
-                status: status.clone(),
-            })
-            .inc();
-        self.metrics
-            .durations
-            .get_or_create(&RouteLabels {
-                transport,
-                route: self.route,
-            })
-            .observe(elapsed.as_secs_f64());
+        self.requests
+            .observe(self.transport.as_str(), self.route, status.clone(), elapsed);
         let ms = elapsed.as_secs_f64() * 1e3;
         if self.quiet {
             tracing::debug!(parent: span, %status, duration_ms = ms, "request done");
