@@ -433,3 +433,42 @@ async fn a_wrong_bucket_or_secret_fails_at_start_with_the_reason() {
     let e = run("ftp://host/x", SECRET_KEY);
     assert!(e.contains("unsupported scheme"), "{e}");
 }
+
+/// A scrape while the S3 server hangs (stopped with SIGSTOP: the kernel still accepts the
+/// connections, nothing answers) answers after the 3 s bound on the store's usage, with
+/// `graspd_store_up 0`; once the server answers again, so does the store's usage.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_scrape_while_the_store_hangs_answers_within_seconds() {
+    let Some(bin) = s3s_fs_or_skip() else { return };
+    let s3 = S3Server::start(bin);
+    let a = s3.graspd("meshes", &[]);
+    let c = reqwest::Client::new();
+    let pid = s3.child.as_ref().unwrap().id().to_string();
+    let signal = |sig: &str| {
+        let status = Command::new("kill").args([sig, &pid]).status().unwrap();
+        assert!(status.success(), "kill {sig} {pid}: {status}");
+    };
+    signal("-STOP");
+    let t0 = Instant::now();
+    let (status, metrics) = get(&c, &a, "/metrics").await;
+    let dt = t0.elapsed();
+    signal("-CONT");
+    assert_eq!(status, 200, "{metrics}");
+    let metrics = metrics.as_str().unwrap();
+    assert!(
+        metrics.lines().any(|l| l == "graspd_store_up 0"),
+        "{metrics}"
+    );
+    assert!(!metrics.contains("graspd_meshes_stored"), "{metrics}");
+    assert!(
+        dt >= Duration::from_millis(2900) && dt < Duration::from_secs(5),
+        "the scrape took {dt:?}, not the 3 s bound"
+    );
+    let (status, metrics) = get(&c, &a, "/metrics").await;
+    assert_eq!(status, 200);
+    let metrics = metrics.as_str().unwrap();
+    assert!(
+        metrics.lines().any(|l| l == "graspd_store_up 1"),
+        "{metrics}"
+    );
+}
