@@ -112,7 +112,7 @@ struct Crop {
 /// The answers do not depend on the crop: a box that is not wholly inside the crop ball is
 /// checked against the full mesh. In release builds a call with the three boxes of
 /// [`Gripper::boxes`](super::Gripper::boxes) takes about 0.1–0.7 µs (0.04–0.25 µs per box;
-/// see `tests/gripper.rs`, `approach_search_timing`).
+/// see `tests/integration/gripper.rs`, `approach_search_timing`).
 pub struct CollisionChecker<'a> {
     mesh: &'a Mesh,
     crop: Option<Crop>,

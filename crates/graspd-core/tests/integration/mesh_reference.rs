@@ -1,13 +1,12 @@
 //! Manual checks on the shared reference objects (skipped when ../shared is absent).
-//! Run: `cargo test --release --test mesh_reference -- --ignored --nocapture`
+//! Run: `cargo test --release -p graspd-core --test integration mesh_reference -- --ignored --nocapture`
 
-use std::path::Path;
 use std::time::Instant;
 
 use graspd_core::mesh::{load_path, LoadOptions, Mesh, RepairOptions};
 
 fn reference(name: &str) -> Option<std::path::PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+    let p = crate::common::repo_dir()
         .join("../shared/reference/objects")
         .join(name);
     p.exists().then_some(p)

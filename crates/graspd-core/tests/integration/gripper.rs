@@ -1,8 +1,7 @@
 //! Gripper presets, validation, box geometry and collision checking, with the collision truth
 //! taken from independent test-side checks (closed-form solids, ray parity, parry directly).
 
-mod common;
-use common::inside_by_parity;
+use crate::common::inside_by_parity;
 use graspd_core::gripper::{
     Collision, CollisionChecker, Gripper, GripperBox, GripperError, Obstacle, Part, SupportPlane,
 };

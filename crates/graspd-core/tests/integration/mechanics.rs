@@ -1,8 +1,6 @@
 //! The mechanics against closed-form truth, and the two force solvers against each other.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use graspd_core::mechanics::contact::{Contact, ContactModel};
 use graspd_core::mechanics::forces::Solver;
 use graspd_core::mechanics::friction_cone::{ConeKind, FrictionCone};
@@ -370,7 +368,7 @@ fn sampled_ferrari_canny_converges_down_to_exact() {
 #[test]
 fn monte_carlo_metrics_are_identical_on_1_and_4_threads() {
     let mesh = pawn_mesh();
-    let pose = common::motion([std::f64::consts::PI, 0.0, 0.0], [0.0, 0.0, 0.045]);
+    let pose = crate::common::motion([std::f64::consts::PI, 0.0, 0.0], [0.0, 0.0, 0.045]);
     let contacts = graspd_core::grasp::close_fingers(&mesh, &pose, 0.05).unwrap();
     let g = graspd_core::grasp::Grasp {
         contacts,
@@ -455,7 +453,7 @@ fn wilson_interval_brackets_robust_probability() {
 fn closing_fingers_on_cylinder_finds_antipodal_contacts() {
     let mesh = cylinder_mesh();
     // Horizontal closing axis through the axis at mid-height, approach from above.
-    let pose = common::motion([std::f64::consts::PI, 0.0, 0.0], [0.0, 0.0, 0.035]);
+    let pose = crate::common::motion([std::f64::consts::PI, 0.0, 0.0], [0.0, 0.0, 0.035]);
     let c = graspd_core::grasp::close_fingers(&mesh, &pose, 0.07).unwrap();
     for k in &c {
         let r = (k.point.x.powi(2) + k.point.y.powi(2)).sqrt();

@@ -1,9 +1,11 @@
 //! Rigid motion of object and grasp together (and of gravity, which is given in the object
 //! frame) leaves every metric unchanged.
+//!
+//! Proptest replays the failure cases saved in `tests/proptest-regressions/invariance.txt`
+//! first: its default persistence keeps those of a module of this binary (whose root is
+//! `tests/integration/main.rs`) in `tests/proptest-regressions/MODULE.txt`.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use graspd_core::grasp::close_fingers;
 use graspd_core::metrics::*;
 use graspd_core::score::{score_grasp, Frame, Metric, ScoreSettings};

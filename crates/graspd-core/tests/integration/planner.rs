@@ -1,8 +1,6 @@
 //! The planner on generated meshes, checked by independent test-side geometry.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use graspd_core::gripper::Gripper;
 use graspd_core::mesh::Mesh;
 use graspd_core::planner::{
