@@ -1,6 +1,11 @@
 //! The parsed-mesh cache's weight of a mesh against the heap bytes the mesh really holds,
 //! counted by a global allocator: the cache budget (`--cache-bytes`) bounds memory only if the
-//! weight is close to the truth. One test in this binary, so no other test allocates meanwhile.
+//! weight is close to the truth.
+//!
+//! A test binary of its own, not a module of `tests/integration/`: its `#[global_allocator]`
+//! counts every allocation of the process, so any other test running beside it (the harness
+//! runs tests on parallel threads) would be counted too. One test in this binary, so no other
+//! test allocates meanwhile.
 
 use graspd::service::mesh_weight;
 use graspd_core::mesh::{LoadOptions, Mesh, RawMesh};

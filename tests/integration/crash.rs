@@ -2,9 +2,7 @@
 //! upload leaves the store readable with every acknowledged mesh, and nothing half-written is
 //! ever visible; a clean restart keeps every mesh.
 
-mod common;
-
-use common::process::ServerProcess;
+use crate::common::process::ServerProcess;
 use graspd_core::mesh::write_obj;
 use graspd_core::shapes;
 use nalgebra::Vector3;

@@ -9,9 +9,7 @@
 //! UNAVAILABLE with the store named, while meshes already parsed are still scored from the
 //! cache; when the server comes back, so does the service.
 
-mod common;
-
-use common::process::ServerProcess;
+use crate::common::process::ServerProcess;
 use graspd::grpc::proto;
 use graspd::grpc::proto::grasp_planner_client::GraspPlannerClient;
 use serde_json::{json, Value};

@@ -1,10 +1,7 @@
 //! The REST API of `graspd serve`, end to end: the real server in-process (both listeners,
 //! the sample meshes preloaded), driven over HTTP with reqwest.
 
-mod common;
-
-use common::in_process::meshes_dir;
-
+use crate::common::in_process::{self, meshes_dir};
 use futures::StreamExt;
 use graspd::server::{OpsConfig, Running};
 use graspd::service::{ScoreRequest, ServiceConfig};
@@ -45,8 +42,7 @@ struct Server {
 
 impl Server {
     async fn start(service: ServiceConfig, preload: bool) -> Server {
-        let (running, dir) =
-            common::in_process::start(service, preload, OpsConfig::default()).await;
+        let (running, dir) = in_process::start(service, preload, OpsConfig::default()).await;
         let base = format!("http://{}", running.http_addr);
         Server {
             running,

@@ -5,9 +5,7 @@
 //! host paths. The image's HEALTHCHECK command must fail before the server listens and pass
 //! once it is up; SIGTERM (what `docker stop` and Kubernetes send) must exit 0.
 
-mod common;
-
-use common::process::ServerProcess;
+use crate::common::process::ServerProcess;
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Read};
 use std::net::{SocketAddr, TcpListener};
@@ -349,7 +347,7 @@ fn the_image_entrypoint_serves_preloads_passes_its_healthcheck_and_stops_on_sigt
     BufReader::new(child.stdout.take().unwrap())
         .read_line(&mut line)
         .unwrap();
-    let (bound_grpc, bound_http) = common::process::listening(&line);
+    let (bound_grpc, bound_http) = crate::common::process::listening(&line);
     assert_eq!(bound_grpc.to_string(), map.value(&grpc.to_string()));
     assert_eq!(bound_http.to_string(), map.value(&http.to_string()));
     assert!(

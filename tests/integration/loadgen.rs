@@ -2,9 +2,7 @@
 //! percentiles and rates, each scenario over gRPC and HTTP, the open loop's schedule, the
 //! overload errors, and the setup errors (exit code 2).
 
-mod common;
-
-use common::process::ServerProcess;
+use crate::common::process::ServerProcess;
 use serde_json::Value;
 use std::process::{Command, Output};
 
@@ -101,6 +99,8 @@ fn mesh_count(s: &ServerProcess) -> usize {
 
 #[test]
 fn grpc_score_closed_loop() {
+    // Saturates the server: never beside a test that times answers under its own load.
+    let _cores = crate::common::busy_cores();
     let (_d, s) = server(&[]);
     let r = loadgen(&["--grpc-addr", &grpc(&s), "--concurrency", "4"]);
     assert_eq!(r["transport"], "grpc");
@@ -138,6 +138,8 @@ fn http_score_open_loop_keeps_the_rate() {
 
 #[test]
 fn plan_over_both_transports() {
+    // Saturates the server: never beside a test that times answers under its own load.
+    let _cores = crate::common::busy_cores();
     let (_d, s) = server(&[]);
     for (flag, addr) in [("--grpc-addr", grpc(&s)), ("--http-addr", http(&s))] {
         let r = loadgen(&[
@@ -157,6 +159,8 @@ fn plan_over_both_transports() {
 
 #[test]
 fn uploads_are_stored() {
+    // Saturates the server: never beside a test that times answers under its own load.
+    let _cores = crate::common::busy_cores();
     let (_d, s) = server(&["--no-preload"]);
     let mut expected = mesh_count(&s);
     assert_eq!(expected, 0);
@@ -171,6 +175,8 @@ fn uploads_are_stored() {
 
 #[test]
 fn mixed_runs_every_operation() {
+    // Saturates the server: never beside a test that times answers under its own load.
+    let _cores = crate::common::busy_cores();
     let (_d, s) = server(&[]);
     for (flag, addr) in [("--grpc-addr", grpc(&s)), ("--http-addr", http(&s))] {
         let r = loadgen(&[
@@ -190,6 +196,8 @@ fn mixed_runs_every_operation() {
 
 #[test]
 fn overload_is_reported_by_code() {
+    // Saturates the server: never beside a test that times answers under its own load.
+    let _cores = crate::common::busy_cores();
     let (_d, s) = server(&["--compute-threads", "1", "--max-queue", "0"]);
     for (flag, addr, code) in [
         ("--grpc-addr", grpc(&s), "RESOURCE_EXHAUSTED"),
@@ -245,6 +253,8 @@ fn setup_errors_exit_2() {
 
 #[test]
 fn open_loop_keeps_its_schedule_past_max_in_flight() {
+    // Saturates the server: never beside a test that times answers under its own load.
+    let _cores = crate::common::busy_cores();
     let (_d, s) = server(&["--compute-threads", "1"]);
     // Plans take longer than the 10 ms between sends, with at most one in flight: the
     // requests due meanwhile are not delayed but counted as client_backlog.

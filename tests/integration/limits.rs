@@ -3,10 +3,7 @@
 //! health check still answer within 100 ms), every request limit's error naming the limit
 //! and the value, and deadlines (504 / DEADLINE_EXCEEDED, then an idle pool).
 
-mod common;
-
-use common::in_process::meshes_dir;
-
+use crate::common::in_process::{self, meshes_dir};
 use futures::StreamExt;
 use graspd::grpc::proto;
 use graspd::grpc::proto::grasp_planner_client::GraspPlannerClient;
@@ -23,10 +20,6 @@ use tonic::Code;
 
 type Client = GraspPlannerClient<Channel>;
 
-/// The tests that keep the compute pool busy run one at a time (2 cores): the latency
-/// checks must not compete with another test's compute.
-static HEAVY: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
-
 fn mesh_bytes(name: &str) -> Vec<u8> {
     std::fs::read(meshes_dir().join(name)).unwrap()
 }
@@ -42,8 +35,7 @@ struct Server {
 
 impl Server {
     async fn start(service: ServiceConfig, preload: bool) -> Server {
-        let (running, dir) =
-            common::in_process::start(service, preload, OpsConfig::default()).await;
+        let (running, dir) = in_process::start(service, preload, OpsConfig::default()).await;
         let base = format!("http://{}", running.http_addr);
         let channel = Channel::from_shared(format!("http://{}", running.grpc_addr))
             .unwrap()
@@ -201,7 +193,8 @@ async fn wait_running_and_queued(s: &Server) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn overload_is_refused_at_once_and_ops_stay_responsive() {
-    let _heavy = HEAVY.lock().await;
+    // The timing checks must not compete with another test's compute (2 cores).
+    let _cores = crate::common::exclusive_cores().await;
     let s = Server::start(
         ServiceConfig {
             compute_threads: 1,
@@ -486,7 +479,8 @@ async fn every_limit_names_itself_and_the_value() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn deadlines_end_plans_on_both_transports_and_free_the_pool() {
-    let _heavy = HEAVY.lock().await;
+    // The timing checks must not compete with another test's compute (2 cores).
+    let _cores = crate::common::exclusive_cores().await;
     let s = Server::start(
         ServiceConfig {
             compute_threads: 1,

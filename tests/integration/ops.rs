@@ -1,11 +1,8 @@
 //! Operations of `graspd serve` on both transports: request ids, Prometheus request metrics,
 //! API keys, TLS, and a graceful shutdown on SIGTERM.
 
-mod common;
-
-use common::in_process::meshes_dir;
-
-use common::process::ServerProcess;
+use crate::common::in_process::{self, meshes_dir};
+use crate::common::process::ServerProcess;
 use graspd::grpc::proto::grasp_planner_client::GraspPlannerClient;
 use graspd::grpc::proto::ListMeshesRequest;
 use graspd::middleware::tls::TlsFiles;
@@ -24,8 +21,7 @@ struct Server {
 
 impl Server {
     async fn start(ops: OpsConfig) -> Self {
-        let (running, store) =
-            common::in_process::start(common::in_process::two_threads(), true, ops).await;
+        let (running, store) = in_process::start(in_process::two_threads(), true, ops).await;
         Self {
             running,
             _store: store,

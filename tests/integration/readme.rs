@@ -2,8 +2,7 @@
 //! ports, the sample meshes preloaded), and a check that they cover every route of the
 //! OpenAPI document.
 
-mod common;
-
+use crate::common::in_process;
 use graspd::server::OpsConfig;
 use std::path::Path;
 
@@ -51,12 +50,8 @@ async fn readme_curl_examples_work_and_cover_every_route() {
     {
         panic!("curl is not installed (scripts/test installs it)");
     }
-    let (running, _store) = common::in_process::start(
-        common::in_process::two_threads(),
-        true,
-        OpsConfig::default(),
-    )
-    .await;
+    let (running, _store) =
+        in_process::start(in_process::two_threads(), true, OpsConfig::default()).await;
     let host = running.http_addr.to_string();
     let cmds = examples();
     assert!(cmds.len() >= 15, "examples block too short: {cmds:?}");

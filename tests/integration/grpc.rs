@@ -1,10 +1,7 @@
 //! The gRPC adapter end to end: the real server in-process on free ports, the generated
 //! tonic client, every RPC, error codes, streaming, cancellation, health and reflection.
 
-mod common;
-
-use common::in_process::meshes_dir;
-
+use crate::common::in_process::{self, meshes_dir};
 use futures::StreamExt;
 use graspd::grpc::proto::grasp_planner_client::GraspPlannerClient;
 use graspd::grpc::proto::{self, plan_grasps_event::Event, score_grasps_response::Result as Item};
@@ -25,12 +22,8 @@ struct Fixture {
 
 impl Fixture {
     async fn start() -> Self {
-        let (running, store) = common::in_process::start(
-            common::in_process::two_threads(),
-            true,
-            OpsConfig::default(),
-        )
-        .await;
+        let (running, store) =
+            in_process::start(in_process::two_threads(), true, OpsConfig::default()).await;
         let client = Client::connect(format!("http://{}", running.grpc_addr))
             .await
             .unwrap();
