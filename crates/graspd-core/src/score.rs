@@ -384,7 +384,57 @@ pub struct GraspScore {
     pub timing_s: std::collections::BTreeMap<&'static str, f64>,
 }
 
-/// Resolves `spec` on `mesh` and scores it.
+/// Resolves `spec` on `mesh` and scores it: the grasp as given (contacts, contacts and
+/// normals, or a tip pose whose fingers close on the mesh from `opening`, default
+/// `s.default_opening`), then the metrics `s.metrics` of [`score_grasp`]. `index` is copied
+/// into the result (its place in a batch).
+///
+/// # Errors
+/// A [`GraspError`] when the grasp cannot be resolved (neither contacts nor a tip pose, not
+/// two points, non-finite values, a pose that is not rigid, fingers that close on nothing).
+///
+/// # Example
+///
+/// A top-down grasp of a 5 x 4 x 6 cm box given as a tip pose: the fingers open 5 cm apart
+/// along y, centred 3 cm up, and close until they touch the faces y = ±2 cm.
+///
+/// ```
+/// use graspd_core::grasp::{GraspSpec, NormalsFrom};
+/// use graspd_core::mesh::{Mesh, RepairOptions};
+/// use graspd_core::score::{score_spec, Metric, ScoreSettings};
+/// use nalgebra::Vector3;
+///
+/// let raw = graspd_core::shapes::box_mesh(Vector3::new(0.05, 0.04, 0.06));
+/// let mesh = Mesh::from_raw(raw, &RepairOptions::default()).unwrap();
+/// // Row-major 4x4: x, y (closing) and z (approach, pointing down) axes, then the origin.
+/// let grasp = GraspSpec {
+///     tip_pose: Some([
+///         [-1.0, 0.0, 0.0, 0.0],
+///         [0.0, 1.0, 0.0, 0.0],
+///         [0.0, 0.0, -1.0, 0.03],
+///         [0.0, 0.0, 0.0, 1.0],
+///     ]),
+///     opening: Some(0.05),
+///     ..GraspSpec::default()
+/// };
+/// let settings = ScoreSettings {
+///     metrics: vec![Metric::ForceClosure, Metric::GravityResistance],
+///     mu: 0.5,
+///     ..ScoreSettings::default()
+/// };
+/// let score = score_spec(&mesh, &grasp, 7, &settings).unwrap();
+/// assert_eq!(score.index, 7);
+/// assert_eq!(score.normals_from, NormalsFrom::ClosingFingers);
+/// for c in score.contacts {
+///     assert!((c[1].abs() - 0.02).abs() < 1e-9 && (c[2] - 0.03).abs() < 1e-9);
+/// }
+/// assert_eq!(score.force_closure, Some(true));
+/// // Each finger carries half the weight m g by friction: its normal force is m g / (2 mu),
+/// // and the least total contact force Σ‖f_i‖ is m g sqrt(1 + 1/mu²) (0.25 kg, 9.81 m/s²).
+/// let expect = 0.25 * 9.81 * (1.0f64 + 1.0 / 0.25).sqrt();
+/// assert!((score.gravity_resistance.unwrap() - expect).abs() < 1e-6 * expect);
+/// assert!(score.ferrari_canny.is_none(), "not requested");
+/// ```
 pub fn score_spec(
     mesh: &Mesh,
     spec: &GraspSpec,

@@ -69,6 +69,34 @@ impl Mesh {
     ///
     /// # Errors
     /// As [`load::load_bytes`] and [`Mesh::from_raw`].
+    ///
+    /// # Example
+    ///
+    /// A corner tetrahedron with 10 mm legs, as OBJ text in millimetres (the format is
+    /// detected from the content; one face is wound inwards, which repair turns outwards):
+    ///
+    /// ```
+    /// use graspd_core::mesh::{LoadOptions, Mesh, MeshFormat, Units};
+    ///
+    /// let obj = "v 0 0 0\nv 10 0 0\nv 0 10 0\nv 0 0 10\n\
+    ///            f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 4 3\n";
+    /// let opts = LoadOptions {
+    ///     units: Units::Mm,
+    ///     name: Some("tetra.obj".into()),
+    ///     ..LoadOptions::default()
+    /// };
+    /// let mesh = Mesh::load_bytes(obj.as_bytes(), &opts).unwrap();
+    /// assert_eq!(MeshFormat::detect(obj.as_bytes(), None).unwrap(), MeshFormat::Obj);
+    /// assert_eq!(mesh.name(), Some("tetra.obj"));
+    /// let report = mesh.report();
+    /// assert_eq!((report.vertices, report.triangles), (4, 4));
+    /// assert!(report.watertight);
+    /// // Read in metres: volume a³/6 and centre of mass (a/4, a/4, a/4) with a = 0.01 m.
+    /// assert!((report.volume - 0.01f64.powi(3) / 6.0).abs() < 1e-15);
+    /// for c in report.center_of_mass {
+    ///     assert!((c - 0.0025).abs() < 1e-12);
+    /// }
+    /// ```
     pub fn load_bytes(bytes: &[u8], opts: &LoadOptions) -> Result<Mesh, MeshError> {
         let raw = load::load_bytes(bytes, opts)?;
         Ok(Mesh::from_raw(raw, &RepairOptions::default())?.named(opts.name.clone()))

@@ -87,6 +87,55 @@ fn same_grasp(a: &[Contact; 2], b: &[Contact; 2], distance: f64, angle: f64) -> 
 
 /// Plans grasps of `mesh` (see the module docs). `on_event` receives progress and each grasp
 /// as soon as it is final; `cancel` stops the work (the result then says `cancelled`).
+///
+/// # Errors
+/// [`PlanError`] when `req` is unusable (checked by [`PlanRequest::validate`] before any
+/// work); an empty plan is a result with [`PlanResult::reason`], not an error.
+///
+/// # Example
+///
+/// Two grasps of a 5 x 4 x 6 cm box on a table, by the Sawyer gripper (opening 3-7.5 cm), from
+/// 40 candidates ranked by robust force closure with 200 samples:
+///
+/// ```
+/// use graspd_core::mesh::{Mesh, RepairOptions};
+/// use graspd_core::planner::{plan, PlanEvent, PlanRequest};
+/// use nalgebra::Vector3;
+/// use std::sync::atomic::AtomicBool;
+/// use std::sync::Mutex;
+///
+/// let raw = graspd_core::shapes::box_mesh(Vector3::new(0.05, 0.04, 0.06));
+/// let mesh = Mesh::from_raw(raw, &RepairOptions::default()).unwrap();
+/// let mut req = PlanRequest {
+///     candidates: 40,
+///     top: 2,
+///     ..PlanRequest::default()
+/// };
+/// req.score.samples = 200;
+/// // Grasps arrive through the callback as soon as they are final, best first.
+/// let streamed = Mutex::new(Vec::new());
+/// let on_event = |e: &PlanEvent| {
+///     if let PlanEvent::Grasp(g) = e {
+///         streamed.lock().unwrap().push(g.rank);
+///     }
+/// };
+/// let result = plan(&mesh, &req, &on_event, &AtomicBool::new(false)).unwrap();
+/// assert!(!result.cancelled);
+/// assert_eq!(result.grasps.len(), 2);
+/// assert_eq!(*streamed.lock().unwrap(), [1, 2]);
+/// assert!(result.grasps[0].score >= result.grasps[1].score);
+/// for g in &result.grasps {
+///     // The contacts lie on opposite side faces (x = ±2.5 cm or y = ±2 cm; the table is in
+///     // the way of a grasp across the height), as far apart as the fingers can open.
+///     let [a, b] = g.contacts;
+///     let opposite = |k: usize, h: f64| {
+///         (a[k].abs() - h).abs() < 1e-6 && (b[k].abs() - h).abs() < 1e-6 && a[k] * b[k] < 0.0
+///     };
+///     assert!(opposite(0, 0.025) || opposite(1, 0.02), "{a:?} {b:?}");
+///     assert!(g.contact_distance <= result.gripper.max_opening);
+///     assert_eq!(g.metrics.force_closure, Some(true));
+/// }
+/// ```
 pub fn plan(
     mesh: &Mesh,
     req: &PlanRequest,
