@@ -5,13 +5,16 @@
                    [--criterion CRITERION_DIR] [--meta META.json]
                    [--plan PLAN.json [--baseline-plan OBJECT=FILE]... [--baseline-rescore OBJECT=FILE]...]
 
-GRASPD.json   output of `cargo run --release --example bench_table` (per-grasp medians)
+GRASPD.json   output of `cargo run --release -p graspd-core --example bench_table` (per-grasp medians;
+              crates/graspd-core/benches/bench_table.rs)
 SCORE.json    output of `../shared/baseline/run score --grasps ... --json` (mean s per grasp)
 TIMINGS.json  timings.json of `../shared/baseline/run time [--quick] --out DIR` (per-op medians)
-PLAN.json     output of `cargo run --release --example bench_plan` (planner, approach search, samplers);
+PLAN.json     output of `cargo run --release -p graspd-core --example bench_plan` (planner, approach search,
+              samplers; crates/graspd-core/benches/bench_plan.rs);
               with --baseline-plan OBJECT=FILE (the baseline's `plan --json`) and --baseline-rescore
               OBJECT=FILE (the baseline's `score --json` of graspd's planned grasps)
-CRITERION_DIR target/criterion of `cargo bench --bench metrics` (adds criterion's medians)
+CRITERION_DIR target/criterion of `cargo bench -p graspd-core --bench metrics` (adds criterion's medians;
+              crates/graspd-core/benches/metrics.rs)
 META.json     {"machine": ..., "commands": [...], ...} written by scripts/bench-baseline
 """
 
@@ -295,7 +298,7 @@ def values_section(d):
 
 
 # ---------------------------------------------------------------------------------------------
-# Planner and samplers (examples/bench_plan.rs, the baseline's `plan --json`)
+# Planner and samplers (crates/graspd-core/benches/bench_plan.rs, the baseline's `plan --json`)
 # ---------------------------------------------------------------------------------------------
 PLAN_TARGET = {"pawn": 300e-3}       # whole plan on the pawn, 2 cores
 SEARCH_TARGET = 5e-3                 # one approach search, 3142 angles, full gripper geometry
@@ -618,7 +621,7 @@ def main():
     p.add_argument("--timings")
     p.add_argument("--criterion")
     p.add_argument("--meta")
-    p.add_argument("--plan", help="output of examples/bench_plan.rs")
+    p.add_argument("--plan", help="output of crates/graspd-core/benches/bench_plan.rs")
     p.add_argument("--baseline-plan", action="append", metavar="OBJECT=FILE",
                    help="the baseline's `plan --json` for OBJECT (repeatable)")
     p.add_argument("--baseline-rescore", action="append", metavar="OBJECT=FILE",
@@ -679,7 +682,7 @@ def main():
               "candidate allowed)", ""]
         L += samplers_section(gp) + [""]
     if a.criterion:
-        L += ["### Criterion medians (`cargo bench --bench metrics`)", ""]
+        L += ["### Criterion medians (`cargo bench -p graspd-core --bench metrics`)", ""]
         L += criterion_section(a.criterion, a.since) + [""]
     print("\n".join(L))
 

@@ -4,7 +4,7 @@
 //! m 0.25 kg, g 9.8, torques and gravity about the object origin, N = 1000, sigma 5 mm).
 //!
 //! ```sh
-//! cargo run --release --example bench_table -- [--grasps ../shared/reference/grasps.json]
+//! cargo run --release -p graspd-core --example bench_table -- [--grasps ../shared/reference/grasps.json]
 //!     [--budget 0.3] [--no-single-thread]
 //! ```
 //!
@@ -12,6 +12,9 @@
 //! at most 20 000 times) and its median wall-clock time (`std::time::Instant`) is reported.
 //! The Monte Carlo metrics run on rayon's default pool (all cores) and, unless
 //! `--no-single-thread`, again on a one-thread pool. Prints JSON on stdout.
+//!
+//! Built as the example `bench_table` of graspd-core (declared in its Cargo.toml; the source lives
+//! in `benches/` with the criterion benchmark): `target/release/examples/bench_table`.
 
 #[path = "common/bench.rs"]
 mod bench;
@@ -233,7 +236,7 @@ fn main() {
         }));
     }
     let out = json!({
-        "tool": "graspd examples/bench_table.rs",
+        "tool": "graspd crates/graspd-core/benches/bench_table.rs",
         "threads": rayon::current_num_threads(),
         "settings": {
             "mu": cone.mu, "gamma": cone.gamma, "num_facets": cone.num_facets, "contact_model": "soft_finger",

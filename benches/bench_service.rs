@@ -7,6 +7,9 @@
 //! with the sample meshes preloaded.
 //!
 //! `cargo run --release --example bench_service [-- --json] [--reps N]`
+//!
+//! Built as the example `bench_service` of graspd (declared in the root Cargo.toml; the source
+//! lives in `benches/`): `target/release/examples/bench_service`.
 
 use futures::StreamExt;
 use graspd::grpc::proto;

@@ -10,6 +10,9 @@
 //!    omission) gives the goodput, the share of 429s and the p99 of the accepted requests.
 //!
 //! `cargo run --release --example bench_ops [-- --json]`
+//!
+//! Built as the example `bench_ops` of graspd (declared in the root Cargo.toml; the source lives in
+//! `benches/`): `target/release/examples/bench_ops`.
 
 use graspd::server::{preload, start_with, OpsConfig, ServerConfig};
 use graspd::service::{LocalStore, Service, ServiceConfig};

@@ -17,7 +17,7 @@
 //!   pawn, the nozzle and larger objects.
 //!
 //! ```sh
-//! cargo run --release --example bench_plan -- [--grasps ../shared/reference/grasps.json]
+//! cargo run --release -p graspd-core --example bench_plan -- [--grasps ../shared/reference/grasps.json]
 //!     [--reps 3] [--budget 0.3] [--no-full] [--write-grasps DIR] [--baseline-plan OBJECT=FILE]
 //! ```
 //!
@@ -28,6 +28,9 @@
 //! baseline planner's chosen grasp. Prints JSON on stdout. `--write-grasps DIR` also writes `DIR/planned_{pawn,nozzle}.json`
 //! (the planned grasps' contacts and normals, the baseline `score` input format), so the
 //! baseline can score graspd's grasps with its own robust force closure.
+//!
+//! Built as the example `bench_plan` of graspd-core (declared in its Cargo.toml; the source lives
+//! in `benches/` with the criterion benchmark): `target/release/examples/bench_plan`.
 
 #[path = "common/bench.rs"]
 mod bench;
@@ -699,7 +702,7 @@ fn main() {
     let samplers = sampler_bench(&sampler_cases, &timer);
 
     let out = json!({
-        "tool": "graspd examples/bench_plan.rs",
+        "tool": "graspd crates/graspd-core/benches/bench_plan.rs",
         "threads": rayon::current_num_threads(),
         "settings": {
             "gripper": req.gripper.name,

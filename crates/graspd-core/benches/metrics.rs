@@ -1,14 +1,14 @@
-//! Criterion benchmarks of the grasp metrics (`cargo bench --bench metrics`).
+//! Criterion benchmarks of the grasp metrics (`cargo bench -p graspd-core --bench metrics`).
 //!
 //! Groups:
 //! - `own_box`, `own_pawn`: an antipodal side grasp on the project's own `meshes/box.stl` and
 //!   `meshes/pawn.obj`, found by closing the fingers from a horizontal tip pose at the centre
 //!   of mass (torques and gravity about the centre of mass, g = 9.81: graspd's defaults).
 //! - `ref_pawn_g3`, `ref_nozzle_g1`: the reference grasps pawn 3 and nozzle 1 of
-//!   `../shared/reference/grasps.json` (relative to the crate root; override with
-//!   `GRASPD_BENCH_GRASPS=FILE`) with the data's contacts, normals and tip poses and the
-//!   report's settings (g = 9.8, torques and gravity about the object origin). Skipped with a
-//!   note when the file is missing.
+//!   `../shared/reference/grasps.json` (relative to the repository's root; override with
+//!   `GRASPD_BENCH_GRASPS=FILE`, a relative `FILE` also from the repository's root) with the
+//!   data's contacts, normals and tip poses and the report's settings (g = 9.8, torques and
+//!   gravity about the object origin). Skipped with a note when the file is missing.
 //! - `mesh_load`: `Mesh::load_path` (parse, weld, repair, BVH) of the project's and, when
 //!   present, the reference `pawn.obj` (3.5 MB).
 //!
@@ -48,8 +48,12 @@ struct Case {
     g: f64,
 }
 
-fn crate_path(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+/// `rel` under the repository's root (this crate is `crates/graspd-core/`); an absolute `rel`
+/// as it is.
+fn repo_path(rel: impl AsRef<Path>) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel)
 }
 
 fn load(path: &Path) -> Mesh {
@@ -60,7 +64,7 @@ fn load(path: &Path) -> Mesh {
 /// An antipodal side grasp: tip frame at the centre of mass, closing axis (y) along world x,
 /// approach (z) horizontal along world y, fingers closed from `opening`.
 fn side_grasp(file: &str, opening: f64) -> Case {
-    let mesh = load(&crate_path(file));
+    let mesh = load(&repo_path(file));
     let com = mesh.mass_properties().center_of_mass;
     let r = Matrix3::from_columns(&[Vector3::z(), Vector3::x(), Vector3::y()]);
     let pose = Isometry3::from_parts(
@@ -89,8 +93,8 @@ fn side_grasp(file: &str, opening: f64) -> Case {
 
 fn grasps_file() -> PathBuf {
     std::env::var_os("GRASPD_BENCH_GRASPS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| crate_path("../shared/reference/grasps.json"))
+        .map(repo_path)
+        .unwrap_or_else(|| repo_path("../shared/reference/grasps.json"))
 }
 
 /// The reference grasps `(object, index)` of the grasps file, or `None` when it is missing.
@@ -237,7 +241,7 @@ fn grasp_benches(c: &mut Criterion) {
 }
 
 fn load_benches(c: &mut Criterion) {
-    let mut files = vec![("own_pawn_obj", crate_path("meshes/pawn.obj"))];
+    let mut files = vec![("own_pawn_obj", repo_path("meshes/pawn.obj"))];
     let reference = grasps_file().parent().map(|d| d.join("objects/pawn.obj"));
     match reference {
         Some(p) if p.is_file() => files.push(("ref_pawn_obj", p)),
