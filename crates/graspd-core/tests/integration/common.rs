@@ -39,10 +39,12 @@ pub fn cylinder_mesh() -> Mesh {
     .unwrap()
 }
 
+/// The sample pawn ([`shapes::pawn`]), repaired.
 pub fn pawn_mesh() -> Mesh {
     Mesh::from_raw(shapes::pawn(), &RepairOptions::default()).unwrap()
 }
 
+/// The sample nozzle with its bore ([`shapes::nozzle`]), repaired.
 pub fn nozzle_mesh() -> Mesh {
     Mesh::from_raw(shapes::nozzle(), &RepairOptions::default()).unwrap()
 }
@@ -75,6 +77,7 @@ pub fn box_side_grasp() -> Grasp {
     )
 }
 
+/// The force problem of `g` with `cone`, torques about `reference`.
 pub fn problem(g: &Grasp, cone: FrictionCone, reference: Point3<f64>) -> ForceProblem {
     ForceProblem::new(GraspMap::new(&g.contacts, cone.model, reference), cone)
 }
