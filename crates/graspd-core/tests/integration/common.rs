@@ -1,5 +1,5 @@
-//! Shared test fixtures: generated meshes and grasps (no files from ../shared).
-#![allow(dead_code)]
+//! Shared test fixtures: generated meshes and grasps (no files from ../shared), and the
+//! repository's paths as seen from this crate.
 
 use graspd_core::grasp::{Grasp, NormalsFrom};
 use graspd_core::mechanics::contact::Contact;
@@ -9,6 +9,12 @@ use graspd_core::mechanics::grasp_map::GraspMap;
 use graspd_core::mesh::{Mesh, RepairOptions};
 use graspd_core::shapes;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use std::path::PathBuf;
+
+/// The repository's root: this crate lives in `crates/graspd-core/`.
+pub fn repo_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
 
 /// A 5 x 4 x 6 cm box standing on z = 0.
 pub fn box_mesh() -> Mesh {
@@ -33,10 +39,12 @@ pub fn cylinder_mesh() -> Mesh {
     .unwrap()
 }
 
+/// The sample pawn ([`shapes::pawn`]), repaired.
 pub fn pawn_mesh() -> Mesh {
     Mesh::from_raw(shapes::pawn(), &RepairOptions::default()).unwrap()
 }
 
+/// The sample nozzle with its bore ([`shapes::nozzle`]), repaired.
 pub fn nozzle_mesh() -> Mesh {
     Mesh::from_raw(shapes::nozzle(), &RepairOptions::default()).unwrap()
 }
@@ -69,6 +77,7 @@ pub fn box_side_grasp() -> Grasp {
     )
 }
 
+/// The force problem of `g` with `cone`, torques about `reference`.
 pub fn problem(g: &Grasp, cone: FrictionCone, reference: Point3<f64>) -> ForceProblem {
     ForceProblem::new(GraspMap::new(&g.contacts, cone.model, reference), cone)
 }
@@ -111,5 +120,3 @@ pub fn inside_by_parity(mesh: &Mesh, p: &Point3<f64>) -> bool {
     }
     crossings % 2 == 1
 }
-pub mod in_process;
-pub mod process;
