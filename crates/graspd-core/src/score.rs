@@ -3,16 +3,16 @@
 
 use crate::grasp::{pose_to_matrix, Grasp, GraspError, GraspSpec, NormalsFrom};
 use crate::gripper::approach::{check_pose, ApproachParams, PoseCheck};
-use crate::gripper::{Gripper, SupportPlane};
+use crate::gripper::{CollisionChecker, Gripper, SupportPlaneSpec};
 use crate::mechanics::contact::ContactModel;
 use crate::mechanics::forces::ForceProblem;
 use crate::mechanics::friction_cone::{ConeKind, FrictionCone};
 use crate::mechanics::grasp_map::GraspMap;
 use crate::mesh::Mesh;
 use crate::metrics::{
-    ferrari_canny_exact, ferrari_canny_sampled, force_closure, gravity_resistance, line_test,
-    robust_force_closure, ClosureFailure, ExactFerrariCanny, GravityResistance, RobustForceClosure,
-    RobustMode, RobustParams,
+    ferrari_canny_exact, ferrari_canny_sampled, force_closure, gravity_resistance,
+    lift_probability, line_test, robust_force_closure, ClosureFailure, ExactFerrariCanny,
+    GravityResistance, LiftParams, LiftProbability, RobustForceClosure, RobustMode, RobustParams,
 };
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -33,16 +33,20 @@ pub enum Metric {
     FerrariCannyExact,
     /// Robust force closure probability (higher is better).
     RobustForceClosure,
+    /// Probability that the gripper lifts the object: its pads close, settle and hold against
+    /// gravity and a shake under pose noise ([`crate::metrics::lift`]; higher is better).
+    LiftProbability,
 }
 
 impl Metric {
     /// Every metric.
-    pub const ALL: [Metric; 5] = [
+    pub const ALL: [Metric; 6] = [
         Metric::ForceClosure,
         Metric::GravityResistance,
         Metric::FerrariCanny,
         Metric::FerrariCannyExact,
         Metric::RobustForceClosure,
+        Metric::LiftProbability,
     ];
 
     /// The snake_case name.
@@ -53,6 +57,7 @@ impl Metric {
             Self::FerrariCanny => "ferrari_canny",
             Self::FerrariCannyExact => "ferrari_canny_exact",
             Self::RobustForceClosure => "robust_force_closure",
+            Self::LiftProbability => "lift_probability",
         }
     }
 }
@@ -147,6 +152,45 @@ pub struct ScoreSettings {
     pub standoff: f64,
     /// Approach ring step for the clearance margin (rad).
     pub approach_d_theta: f64,
+    /// The support plane (table) for collisions of the gripper: under the mesh (`auto`, the
+    /// default), `none` (an object held in free space), or a given plane. A plan takes its
+    /// own `support_plane` instead.
+    pub support_plane: SupportPlaneSpec,
+    /// Parameters of lift probability.
+    pub lift: LiftSettings,
+}
+
+/// Parameters of lift probability ([`crate::metrics::lift`]; SI units).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(default, deny_unknown_fields)]
+#[cfg_attr(feature = "openapi", schema(default))]
+pub struct LiftSettings {
+    /// Perturbed samples (default 64).
+    pub samples: usize,
+    /// Pose translation noise, standard deviation per axis (m; default 0.003).
+    pub sigma: f64,
+    /// Pose rotation noise, standard deviation per axis (rad; default 0.03).
+    pub rotation_sigma: f64,
+    /// Linear acceleration of the shake along each gripper axis (m/s²; default 9.81).
+    pub shake_acceleration: f64,
+    /// Angular acceleration of the shake about each gripper axis (rad/s²; default 20).
+    pub shake_angular_acceleration: f64,
+    /// Smallest torsion lever and pad-edge margin of a pad's contact (m; default 0.002).
+    pub soft_radius: f64,
+}
+
+impl Default for LiftSettings {
+    fn default() -> Self {
+        Self {
+            samples: LiftParams::SAMPLES,
+            sigma: LiftParams::SIGMA,
+            rotation_sigma: LiftParams::ROTATION_SIGMA,
+            shake_acceleration: LiftParams::SHAKE_ACCELERATION,
+            shake_angular_acceleration: LiftParams::SHAKE_ANGULAR_ACCELERATION,
+            soft_radius: LiftParams::SOFT_RADIUS,
+        }
+    }
 }
 
 impl Default for ScoreSettings {
@@ -174,6 +218,8 @@ impl Default for ScoreSettings {
             gripper: None,
             standoff: 0.05,
             approach_d_theta: 0.001,
+            support_plane: SupportPlaneSpec::Auto,
+            lift: LiftSettings::default(),
         }
     }
 }
@@ -214,6 +260,40 @@ impl ScoreSettings {
             num_facets: self.num_facets,
             kind: self.cone,
             model: self.contact_model,
+        }
+    }
+
+    /// The gripper whose pads close tip poses and whose grasps lift probability judges: the
+    /// settings' `gripper`, or the report's `sawyer` when none is given.
+    pub fn pad_gripper(&self) -> Gripper {
+        self.gripper
+            .clone()
+            .unwrap_or_else(|| Gripper::preset("sawyer").expect("the sawyer preset exists"))
+    }
+
+    /// The lift probability parameters these settings describe for an object of `mesh`'s
+    /// mass properties (`mass` kg): the gripper's `max_grip_force`, else `grip_force_limit`,
+    /// else 40 N per pad.
+    pub fn lift_params(&self, mesh: &Mesh, gripper: &Gripper) -> LiftParams {
+        let mp = mesh.mass_properties();
+        LiftParams {
+            samples: self.lift.samples,
+            sigma: self.lift.sigma,
+            rotation_sigma: self.lift.rotation_sigma,
+            mu: self.mu,
+            grip_force: gripper
+                .max_grip_force
+                .or(self.grip_force_limit)
+                .unwrap_or(40.0),
+            mass: self.mass,
+            g: self.g,
+            gravity_direction: Vector3::from(self.gravity_direction).normalize(),
+            center_of_mass: mp.center_of_mass,
+            inertia: mp.inertia_per_kg * self.mass,
+            shake_acceleration: self.lift.shake_acceleration,
+            shake_angular_acceleration: self.lift.shake_angular_acceleration,
+            soft_radius: self.lift.soft_radius,
+            seed: self.seed,
         }
     }
 
@@ -290,6 +370,38 @@ impl ScoreSettings {
                 "standoff",
                 format!("must be between 0 and 1 m, got {}", self.standoff),
             ));
+        }
+        let l = &self.lift;
+        if l.samples == 0 || l.samples > MAX_SAMPLES {
+            return Err(invalid(
+                "lift.samples",
+                format!("must be between 1 and {MAX_SAMPLES}, got {}", l.samples),
+            ));
+        }
+        let non_negative = [
+            ("lift.sigma", l.sigma, "m"),
+            ("lift.rotation_sigma", l.rotation_sigma, "rad"),
+            ("lift.shake_acceleration", l.shake_acceleration, "m/s²"),
+            (
+                "lift.shake_angular_acceleration",
+                l.shake_angular_acceleration,
+                "rad/s²",
+            ),
+            ("lift.soft_radius", l.soft_radius, "m"),
+        ];
+        for (field, v, unit) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(invalid(field, format!("must be >= 0 ({unit}), got {v}")));
+            }
+        }
+        if let SupportPlaneSpec::Custom { point, normal } = &self.support_plane {
+            let n = Vector3::from(*normal);
+            if !point.iter().chain(normal.iter()).all(|v| v.is_finite()) || n.norm() < 1e-12 {
+                return Err(invalid(
+                    "support_plane",
+                    "needs a finite point and a non-zero normal",
+                ));
+            }
         }
         if !(self.approach_d_theta.is_finite() && (1e-4..=0.5).contains(&self.approach_d_theta)) {
             return Err(invalid(
@@ -375,6 +487,9 @@ pub struct GraspScore {
     /// Robust force closure.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub robust_force_closure: Option<RobustForceClosure>,
+    /// Lift probability.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lift_probability: Option<LiftProbability>,
     /// Collision check of the tip pose with `settings.gripper`, when given.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub collision: Option<PoseCheck>,
@@ -441,7 +556,7 @@ pub fn score_spec(
     index: usize,
     s: &ScoreSettings,
 ) -> Result<GraspScore, GraspError> {
-    let grasp = spec.resolve(mesh, s.default_opening)?;
+    let grasp = spec.resolve(mesh, s.default_opening, &s.pad_gripper())?;
     Ok(score_grasp(mesh, &grasp, index, s))
 }
 
@@ -469,6 +584,7 @@ pub fn score_grasp(mesh: &Mesh, grasp: &Grasp, index: usize, s: &ScoreSettings) 
         ferrari_canny_exact: None,
         ferrari_canny_exact_detail: None,
         robust_force_closure: None,
+        lift_probability: None,
         collision: None,
         warnings: grasp.warnings.clone(),
         timing_s: std::collections::BTreeMap::new(),
@@ -527,8 +643,25 @@ pub fn score_grasp(mesh: &Mesh, grasp: &Grasp, index: usize, s: &ScoreSettings) 
                 out.ferrari_canny_exact_detail = Some(e);
             }
             Metric::RobustForceClosure => {
-                out.robust_force_closure =
-                    Some(robust_force_closure(mesh, grasp, s.mu, &s.robust_params()));
+                out.robust_force_closure = Some(robust_force_closure(
+                    mesh,
+                    grasp,
+                    &s.pad_gripper(),
+                    s.mu,
+                    &s.robust_params(),
+                ));
+            }
+            Metric::LiftProbability => {
+                let gripper = s.pad_gripper();
+                let checker = CollisionChecker::new(mesh, s.support_plane.resolve(mesh, &up));
+                out.lift_probability = Some(lift_probability(
+                    mesh,
+                    &checker,
+                    &gripper,
+                    &grasp.tip_pose,
+                    grasp.opening,
+                    &s.lift_params(mesh, &gripper),
+                ));
             }
         }
         timing.insert(m.name(), t.elapsed().as_secs_f64());
@@ -546,7 +679,7 @@ pub fn score_grasp(mesh: &Mesh, grasp: &Grasp, index: usize, s: &ScoreSettings) 
             gripper,
             grasp,
             &p,
-            Some(SupportPlane::under(mesh, &up)),
+            s.support_plane.resolve(mesh, &up),
         ));
         timing.insert("collision", t.elapsed().as_secs_f64());
     }

@@ -2,7 +2,9 @@
 //! gripper tip pose plus an opening width, from which the contacts are found by closing the
 //! fingers on the mesh.
 
-use super::pose::{close_fingers, pose_from_matrix, tip_pose_from_contacts, PoseError};
+use super::pads::close_pads;
+use super::pose::{pose_from_matrix, tip_pose_from_contacts, PoseError};
+use crate::gripper::Gripper;
 use crate::mechanics::contact::Contact;
 use crate::mesh::Mesh;
 use nalgebra::{Isometry3, Point3, Vector3};
@@ -36,7 +38,7 @@ pub enum NormalsFrom {
     Input,
     /// The face normals at the closest mesh points.
     Mesh,
-    /// Found by closing the fingers from the tip pose.
+    /// Found by closing the gripper's pads from the tip pose (where the pads touch).
     ClosingFingers,
 }
 
@@ -106,8 +108,14 @@ impl GraspSpec {
     /// Resolves against `mesh`: contacts win over a tip pose when both are given (the pose is
     /// kept); `default_opening` (m, the gripper's full opening) is used when `opening` is
     /// absent (for contacts farther apart than that, their distance plus
-    /// [`DEFAULT_OPENING_MARGIN`]).
-    pub fn resolve(&self, mesh: &Mesh, default_opening: f64) -> Result<Grasp, GraspError> {
+    /// [`DEFAULT_OPENING_MARGIN`]). A tip pose alone is closed with `gripper`'s pads
+    /// ([`close_pads`]): its contacts are where the pads touch.
+    pub fn resolve(
+        &self,
+        mesh: &Mesh,
+        default_opening: f64,
+        gripper: &Gripper,
+    ) -> Result<Grasp, GraspError> {
         let mut warnings = Vec::new();
         let pose = self.tip_pose.as_ref().map(pose_from_matrix).transpose()?;
         if let Some(o) = self.opening {
@@ -168,7 +176,7 @@ impl GraspSpec {
         }
         let tip_pose = pose.ok_or(GraspError::Empty)?;
         let opening = self.opening.unwrap_or(default_opening);
-        let contacts = close_fingers(mesh, &tip_pose, opening)?;
+        let contacts = close_pads(mesh, gripper, &tip_pose, opening)?.contacts();
         Ok(Grasp {
             contacts,
             tip_pose,

@@ -31,6 +31,39 @@ pub const PLANE_TOLERANCE: f64 = 1e-6;
 /// rounding never hides a touching contact.
 const SURFACE_MARGIN: f64 = 1e-9;
 
+/// Where the support plane (table) is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum SupportPlaneSpec {
+    /// The plane under the mesh's lowest point, normal = up (anti-gravity).
+    #[default]
+    Auto,
+    /// No support plane.
+    None,
+    /// A given plane: a point on it (m) and its upward normal.
+    Custom {
+        /// A point of the plane (m).
+        point: [f64; 3],
+        /// Upward normal.
+        normal: [f64; 3],
+    },
+}
+
+impl SupportPlaneSpec {
+    /// The plane this names for `mesh` with "up" `up` (unit, anti-gravity); `None` for
+    /// [`SupportPlaneSpec::None`] or a custom plane with a zero or non-finite normal.
+    pub fn resolve(&self, mesh: &Mesh, up: &Vector3<f64>) -> Option<SupportPlane> {
+        match self {
+            Self::Auto => Some(SupportPlane::under(mesh, up)),
+            Self::None => None,
+            Self::Custom { point, normal } => {
+                SupportPlane::new(Point3::from(*point), Vector3::from(*normal))
+            }
+        }
+    }
+}
+
 /// The plane an object rests on (e.g. a table). Space below it is solid.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SupportPlane {

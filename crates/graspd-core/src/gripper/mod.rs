@@ -23,7 +23,9 @@ mod presets;
 mod spec;
 
 pub use choice::{deserialize_gripper, deserialize_opt_gripper, GripperChoice, GripperPatch};
-pub use collision::{Collision, CollisionChecker, Obstacle, SupportPlane, PLANE_TOLERANCE};
+pub use collision::{
+    Collision, CollisionChecker, Obstacle, SupportPlane, SupportPlaneSpec, PLANE_TOLERANCE,
+};
 pub use error::GripperError;
 pub use geometry::{GripperBox, Part};
 pub use spec::{Gripper, DEFAULT_PREGRASP_CLEARANCE};

@@ -5,6 +5,7 @@ pub mod ferrari_canny;
 pub mod ferrari_canny_exact;
 pub mod force_closure;
 pub mod gravity;
+pub mod lift;
 pub mod montecarlo;
 pub mod robust;
 pub mod stats;
@@ -13,6 +14,9 @@ pub use ferrari_canny::{ferrari_canny_sampled, SampledFerrariCanny};
 pub use ferrari_canny_exact::{ferrari_canny_exact, ExactFerrariCanny};
 pub use force_closure::{force_closure, line_test, ClosureFailure, ForceClosure};
 pub use gravity::{gravity_resistance, FingerForce, GravityResistance};
+pub use lift::{
+    hold, lift_probability, lift_successes, Hold, LiftFailures, LiftParams, LiftProbability,
+};
 pub use robust::{
     robust_force_closure, robust_successes, RobustForceClosure, RobustMode, RobustParams,
 };

@@ -8,13 +8,14 @@
 //!   (the baseline's default reading), then the two-contact line test decides.
 //! - `pose` (the variant the report skipped as too slow): the gripper tip pose is perturbed in
 //!   its own frame — translation `N(0, σ²)` per axis, rotation `exp(ω^)` with `ω ~ N(0, σ_r²)`
-//!   per axis — and the fingers are closed on the mesh again to find both contacts and
-//!   normals; a finger that misses counts as a failure.
+//!   per axis — and the gripper's pads are closed on the mesh again ([`close_pads`]) to find
+//!   both contacts and normals; a pad that misses counts as a failure.
 
 use super::force_closure::line_test_passes;
 use super::montecarlo::run_chunks;
 use super::stats::wilson95;
-use crate::grasp::{close_fingers, Grasp};
+use crate::grasp::{close_pads, Grasp};
+use crate::gripper::Gripper;
 use crate::mesh::Mesh;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rand::Rng;
@@ -107,6 +108,7 @@ fn normal3(rng: &mut impl Rng, s: f64) -> Vector3<f64> {
 fn sample_ok(
     mesh: &Mesh,
     grasp: &Grasp,
+    gripper: &Gripper,
     cos_half: f64,
     p: &RobustParams,
     rng: &mut impl Rng,
@@ -141,7 +143,7 @@ fn sample_ok(
             let delta =
                 Isometry3::from_parts(Translation3::from(t), UnitQuaternion::from_scaled_axis(w));
             let pose = grasp.tip_pose * delta;
-            match close_fingers(mesh, &pose, grasp.opening) {
+            match close_pads(mesh, gripper, &pose, grasp.opening).map(|c| c.contacts()) {
                 Ok(c) => line_test_passes(
                     &c[0].point,
                     &c[0].normal,
@@ -161,6 +163,7 @@ fn sample_ok(
 pub fn robust_successes(
     mesh: &Mesh,
     grasp: &Grasp,
+    gripper: &Gripper,
     mu: f64,
     params: &RobustParams,
     chunks: std::ops::Range<usize>,
@@ -173,24 +176,25 @@ pub fn robust_successes(
             let count = chunk.min(params.samples.saturating_sub(start));
             let mut rng = super::montecarlo::chunk_rng(params.seed, SALT, c);
             (0..count)
-                .filter(|_| sample_ok(mesh, grasp, cos_half, params, &mut rng))
+                .filter(|_| sample_ok(mesh, grasp, gripper, cos_half, params, &mut rng))
                 .count()
         })
         .sum()
 }
 
 /// Robust force closure of `grasp` on `mesh` with friction coefficient `mu` (bit-identical for
-/// a seed on any number of threads).
+/// a seed on any number of threads); pose mode closes `gripper`'s pads.
 pub fn robust_force_closure(
     mesh: &Mesh,
     grasp: &Grasp,
+    gripper: &Gripper,
     mu: f64,
     params: &RobustParams,
 ) -> RobustForceClosure {
     let cos_half = mu.atan().cos();
     let counts = run_chunks(params.samples, params.seed, SALT, |rng, _, count| {
         (0..count)
-            .filter(|_| sample_ok(mesh, grasp, cos_half, params, rng))
+            .filter(|_| sample_ok(mesh, grasp, gripper, cos_half, params, rng))
             .count()
     });
     let successes: usize = counts.iter().sum();

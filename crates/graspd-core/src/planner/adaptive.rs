@@ -1,16 +1,14 @@
-//! Adaptive Monte Carlo scoring of candidates by robust force closure (after Dex-Net's
-//! bandit-style allocation, Mahler et al. 2016): every candidate starts with one chunk of
-//! samples; after each round, candidates whose 95 % Wilson upper bound falls below the
-//! `keep`-th best lower bound stop sampling, the others double their samples, until the
-//! contenders have the full `samples`. Losers keep their partial estimates (they rank below
-//! the contenders anyway). Each chunk uses the same RNG stream as the full-sample metric, so
-//! contenders' scores are exactly the full-sample values, on any number of threads.
+//! Adaptive Monte Carlo scoring of candidates by a probability metric (robust force closure,
+//! lift probability), after Dex-Net's bandit-style allocation (Mahler et al. 2016): every
+//! candidate starts with one chunk of samples; after each round, candidates whose 95 % Wilson
+//! upper bound falls below the `keep`-th best lower bound stop sampling, the others double
+//! their samples, until the contenders have the full `samples`. Losers keep their partial
+//! estimates (they rank below the contenders anyway). Each chunk uses the same RNG stream as
+//! the full-sample metric, so contenders' scores are exactly the full-sample values, on any
+//! number of threads.
 
-use crate::grasp::Grasp;
-use crate::mesh::Mesh;
 use crate::metrics::montecarlo::CHUNK;
 use crate::metrics::stats::wilson95;
-use crate::metrics::{robust_successes, RobustParams};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -22,26 +20,26 @@ struct Arm {
     active: bool,
 }
 
-/// Scores `grasps` by robust force closure with adaptive sampling; `params.seed` (the base
-/// seed) is offset by the candidate index (as the full-sample path does). Returns `(p, samples used)` per
-/// candidate (`None` if cancelled) and calls `progress(round_samples_total)` after each round.
-pub fn adaptive_rfc(
-    mesh: &Mesh,
-    grasps: &[Grasp],
-    mu: f64,
-    params: &RobustParams,
+/// Scores `count` candidates by a probability metric of `samples` samples with adaptive
+/// sampling: `successes(i, chunks)` counts candidate `i`'s successes in those chunks of its
+/// own seeded streams. Returns `(p, samples used)` per candidate (`None` if cancelled) and
+/// calls `progress(round_samples_total)` after each round.
+pub fn adaptive_scores(
+    count: usize,
+    samples: usize,
     keep: usize,
     cancel: &AtomicBool,
     progress: &(dyn Fn(usize) + Sync),
+    successes: &(dyn Fn(usize, std::ops::Range<usize>) -> usize + Sync),
 ) -> Option<Vec<(f64, usize)>> {
-    let total_chunks = params.samples.div_ceil(CHUNK);
-    let samples_of = |chunks: usize| (chunks * CHUNK).min(params.samples);
+    let total_chunks = samples.div_ceil(CHUNK);
+    let samples_of = |chunks: usize| (chunks * CHUNK).min(samples);
     let mut arms = vec![
         Arm {
             active: true,
             ..Arm::default()
         };
-        grasps.len()
+        count
     ];
     let mut target = 1usize;
     loop {
@@ -53,16 +51,8 @@ pub fn adaptive_rfc(
                 if cancel.load(Ordering::Relaxed) {
                     return (i, 0, a.chunks);
                 }
-                let p = RobustParams {
-                    seed: params.seed.wrapping_add(i as u64),
-                    ..*params
-                };
                 let upto = target.min(total_chunks);
-                (
-                    i,
-                    robust_successes(mesh, &grasps[i], mu, &p, a.chunks..upto),
-                    upto,
-                )
+                (i, successes(i, a.chunks..upto), upto)
             })
             .collect();
         if cancel.load(Ordering::Relaxed) {

@@ -12,19 +12,19 @@ pub mod sampler;
 pub use crate::gripper::approach::{search_approach, Approach, ApproachCone, ApproachParams, Ring};
 pub use request::{
     EmptyReason, PlanError, PlanEvent, PlanPhase, PlanRequest, PlanResult, PlanStats, PlannedGrasp,
-    SupportPlaneSpec, MAX_CANDIDATES, MIN_D_THETA,
+    MAX_CANDIDATES, MIN_D_THETA,
 };
 pub use sampler::{
     sample_candidates, sample_candidates_with_progress, SampleStats, SamplerKind, SamplerParams,
 };
 
 use crate::grasp::{Grasp, NormalsFrom};
-use crate::gripper::{CollisionChecker, SupportPlane};
+use crate::gripper::CollisionChecker;
 use crate::mechanics::contact::Contact;
 use crate::mesh::Mesh;
 use crate::metrics::RobustParams;
 use crate::score::{score_grasp, Metric, ScoreSettings};
-use nalgebra::{Point3, Vector3};
+use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
@@ -42,6 +42,7 @@ pub fn oriented_score(score: &crate::score::GraspScore, metric: Metric) -> f64 {
             .as_ref()
             .map(|r| r.p)
             .unwrap_or(0.0),
+        Metric::LiftProbability => score.lift_probability.as_ref().map_or(0.0, |l| l.p),
     }
 }
 
@@ -162,7 +163,7 @@ impl Planning<'_> {
     }
 
     /// Robust force closure by adaptive Monte Carlo (the `4 * top` best, at least 16, get
-    /// every sample; see [`adaptive::adaptive_rfc`]); counts the samples in
+    /// every sample; see [`adaptive::adaptive_scores`]); counts the samples in
     /// `stats.samples_used`.
     fn score_adaptive(&self, grasps: &[Grasp], stats: &mut PlanStats) -> Scores {
         let req = self.req;
@@ -175,14 +176,22 @@ impl Planning<'_> {
         let progress = |samples: usize| {
             self.progress(PlanPhase::Scored, samples, total * req.score.samples);
         };
-        match adaptive::adaptive_rfc(
-            self.mesh,
-            grasps,
-            req.score.mu,
-            &p,
+        let gripper = &req.gripper;
+        // Candidate i's seed is the base seed offset by i, as in the full-sample path.
+        let successes = |i: usize, chunks: std::ops::Range<usize>| {
+            let p = RobustParams {
+                seed: p.seed.wrapping_add(i as u64),
+                ..p
+            };
+            crate::metrics::robust_successes(self.mesh, &grasps[i], gripper, req.score.mu, &p, chunks)
+        };
+        match adaptive::adaptive_scores(
+            total,
+            p.samples,
             keep,
             self.cancel,
             &progress,
+            &successes,
         ) {
             Some(v) => {
                 stats.samples_used = v.iter().map(|x| x.1).sum();
@@ -247,18 +256,6 @@ impl Planning<'_> {
         order
     }
 
-    /// The support plane the request asks for, with `up` the anti-gravity direction.
-    fn support_plane(&self, up: &Vector3<f64>) -> Option<SupportPlane> {
-        match &self.req.support_plane {
-            SupportPlaneSpec::Auto => Some(SupportPlane::under(self.mesh, up)),
-            SupportPlaneSpec::None => None,
-            SupportPlaneSpec::Custom { point, normal } => Some(SupportPlane {
-                point: Point3::from(*point),
-                normal: Vector3::from(*normal).normalize(),
-            }),
-        }
-    }
-
     /// Phase 4: searches the approach ring of the ranked candidates, best first (ties by
     /// lower index), until `top` grasps are accepted: a candidate whose adaptive score is
     /// partial first gets every sample and goes back in the queue; one within the NMS
@@ -281,7 +278,7 @@ impl Planning<'_> {
             cone: req.approach_cone,
         };
         // One checker for the whole plan: building a local crop costs more than a search.
-        let checker = CollisionChecker::new(mesh, self.support_plane(&up));
+        let checker = CollisionChecker::new(mesh, req.support_plane.resolve(mesh, &up));
         let mut accepted: Vec<PlannedGrasp> = Vec::new();
         let mut accepted_contacts: Vec<[Contact; 2]> = Vec::new();
         let mut queue: std::collections::BinaryHeap<Ranked> =
@@ -300,7 +297,7 @@ impl Planning<'_> {
                     ..full_params
                 };
                 let full =
-                    crate::metrics::robust_force_closure(mesh, &grasps[i], req.score.mu, &p).p;
+                    crate::metrics::robust_force_closure(mesh, &grasps[i], &req.gripper, req.score.mu, &p).p;
                 complete[i] = true;
                 stats.completed += 1;
                 if qualifies(req, full) {

@@ -4,28 +4,9 @@
 use super::sampler::{SampleStats, SamplerKind};
 use crate::grasp::{pose_to_matrix, Grasp};
 use crate::gripper::approach::{Approach, ApproachCone};
-use crate::gripper::{Gripper, GripperError};
+use crate::gripper::{Gripper, GripperError, SupportPlaneSpec};
 use crate::score::{GraspScore, Metric, ScoreSettings, SettingsError};
 use serde::{Deserialize, Serialize};
-
-/// Where the support plane (table) is.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
-#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
-#[serde(rename_all = "snake_case")]
-pub enum SupportPlaneSpec {
-    /// The plane under the mesh's lowest point, normal = up (anti-gravity).
-    #[default]
-    Auto,
-    /// No support plane.
-    None,
-    /// A given plane: a point on it (m) and its upward normal.
-    Custom {
-        /// A point of the plane (m).
-        point: [f64; 3],
-        /// Upward normal.
-        normal: [f64; 3],
-    },
-}
 
 /// A plan request (SI units). `score` holds the metric parameters (friction, mass, samples,
 /// seed of each metric) and the metrics reported for each planned grasp.

@@ -18,6 +18,7 @@ mod primitives;
 mod profile;
 mod revolve;
 mod samples;
+mod thin;
 
 pub use primitives::{
     box_mesh, box_mesh_subdivided, cylinder, cylinder_subdivided, icosphere, torus, uv_sphere,
@@ -27,3 +28,4 @@ pub use revolve::{revolve_closed_profile, solid_of_revolution};
 pub use samples::{
     nozzle, nozzle_profile, pawn, pawn_profile, sample_objects, SampleObject, PAWN_SCALE,
 };
+pub use thin::{bottle, cup, mug, tray, tube};

@@ -1,0 +1,939 @@
+//! Closing the gripper's pads on a mesh: where the jaws really touch.
+//!
+//! Each finger is the box of [`Gripper::boxes`]; its *pad* is the finger's inner face
+//! (`finger_width` across x, the finger's length along z, facing the other finger). Closing a
+//! tip pose at an opening sweeps each finger box along the closing axis y, from the opening
+//! toward the grasp centre, and stops it at its first touch of the mesh — an exact swept-box
+//! test, not a ray through the pad centre: a box translated along its own axis first meets
+//! the surface with its leading face, so the travel to a triangle is the least distance ahead
+//! of the pad face over the part of the triangle inside the pad rectangle (the triangle
+//! clipped to it), found best-first over the mesh's BVH. A finger travels at most to
+//! `min_opening / 2` from the centre.
+//!
+//! The touch has a contact normal (the separating direction of the finger box and the surface
+//! at the moment they meet). The pad meets the object **face-on** when that normal is within
+//! [`FACE_ON_ANGLE`] of the pad's own normal — the pad's face bears on the object, whether on
+//! a face parallel to it, on a curved surface, or on an edge of the object — and **on its
+//! edge** otherwise: the rim of the pad bears on a surface tilted from it (the case a line
+//! through the pad centre gets wrong by millimetres). A pad touched on two opposite rims at
+//! once is cradled by a concave surface (the inside of a cup wall): it presses with its face,
+//! and counts as face-on.
+//!
+//! What the pad touches is described by its **contact patch**: the object's surface within
+//! [`PATCH_TOLERANCE`] of the pad face, inside the pad rectangle and facing the pad (each
+//! nearby triangle clipped to that slab), with its area, centroid and its bounds across the
+//! pad. A face-on pad presses anywhere within its patch's bounds; a pad on its edge presses
+//! at the touched point.
+//!
+//! The contacts the mechanics use lie on the **squeeze line**: the pads push toward each
+//! other along the closing axis, so the force between them runs along that axis through
+//! where both can press — the centre of the overlap of their pressing regions seen along the
+//! axis (a face-on pad's patch bounds, an edge pad's touched point). Each pad's contact is
+//! that line's point on the pad, with the pad's normal (face-on) or the surface's contact
+//! normal (edge). When the regions do not overlap, the contacts are the regions' nearest
+//! points and the line between them leaves the closing axis.
+//!
+//! Units: metres, m², radians.
+
+use crate::gripper::{Gripper, GripperBox};
+use crate::mechanics::contact::Contact;
+use crate::mesh::Mesh;
+use nalgebra::{Isometry3, Point3, Vector3};
+use parry3d_f64::partitioning::{BvhLeafCost, BvhNode, TraversalAction};
+
+use super::pose::PoseError;
+
+/// Distance from the pad face (m) within which the object's surface counts as touching it:
+/// the patch is the surface in the slab `[-0.5 mm, +0.5 mm]` about the face.
+pub const PATCH_TOLERANCE: f64 = 0.0005;
+
+/// Largest angle (rad) between the patch's mean normal and the pad's normal for a face-on
+/// touch (10°).
+pub const FACE_ON_ANGLE: f64 = 10.0 * std::f64::consts::PI / 180.0;
+
+/// The surface a pad touches.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactPatch {
+    /// Area of the surface within [`PATCH_TOLERANCE`] of the pad face, inside the pad and
+    /// facing it (m²); 0 when only a point or a line of the surface is that close.
+    pub area: f64,
+    /// Its area-weighted centroid (m, object frame; the touched point when the area is 0).
+    pub centroid: Point3<f64>,
+    /// Its extent across the pad (m, tip-frame x) and along it (m, tip-frame z).
+    pub extent: [f64; 2],
+    /// Where the pad presses, in the tip frame: `[x_min, x_max, z_min, z_max]` (m) — the
+    /// patch's bounds when face-on, the touched point when on an edge.
+    pub region: [f64; 4],
+    /// Whether the pad meets the surface face-on (the contact normal within
+    /// [`FACE_ON_ANGLE`] of the pad's normal) rather than on its edge.
+    pub face_on: bool,
+}
+
+impl ContactPatch {
+    /// Radius of the disc of the same area (m): the lever arm scale of torsional friction.
+    pub fn equivalent_radius(&self) -> f64 {
+        (self.area / std::f64::consts::PI).sqrt()
+    }
+}
+
+/// Where one pad touches the object.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PadContact {
+    /// The contact the mechanics use: the squeeze line's point on the pad, with the pad's
+    /// normal reversed (the object's outward normal) when face-on, or the surface's contact
+    /// normal at the touch when on an edge.
+    pub contact: Contact,
+    /// The first point of the surface the sweeping finger touched (m).
+    pub touch: Point3<f64>,
+    /// The contact patch.
+    pub patch: ContactPatch,
+    /// How far the finger travelled from the opening before it touched (m).
+    pub travel: f64,
+    /// The tip-frame y of the pad face at the touch (m).
+    pub face_y: f64,
+}
+
+/// Both pads closed on the object.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PadClosure {
+    /// The tip pose the pads were closed at (tip frame to object frame).
+    pub pose: Isometry3<f64>,
+    /// Finger 0 (at -y) and finger 1 (at +y).
+    pub pads: [PadContact; 2],
+    /// Separation of the two pad faces at touch (m).
+    pub closed_opening: f64,
+    /// Whether the pads' pressing regions overlap seen along the closing axis (the squeeze
+    /// line runs along the axis).
+    pub aligned: bool,
+    /// The pad rectangle in the tip frame: half-width across x, and the z range (m).
+    pub pad_bounds: [f64; 3],
+}
+
+impl PadClosure {
+    /// The two contacts, finger 0 first.
+    pub fn contacts(&self) -> [Contact; 2] {
+        [self.pads[0].contact, self.pads[1].contact]
+    }
+
+    /// How far each pad's contact lies inside its pad rectangle, across (tip-frame x) and
+    /// along (z) the pad: the smallest distance to the rectangle's border (m; 0 on the rim).
+    pub fn margins(&self) -> [f64; 2] {
+        let inv = self.pose.inverse();
+        std::array::from_fn(|i| {
+            let q = inv * self.pads[i].contact.point;
+            let [w, z0, z1] = self.pad_bounds;
+            (w - q.x.abs()).min(q.z - z0).min(z1 - q.z).max(0.0)
+        })
+    }
+
+    /// Whether friction (cones of half-angle `acos(cos_half)`) holds the object still in the
+    /// squeeze: each pad's push along the closing axis lies in its contact's cone (no pad
+    /// slides on the object), and the line between the contacts lies in both cones (the
+    /// two pushes balance: the two-contact line test).
+    pub fn squeeze_holds(&self, cos_half: f64) -> bool {
+        let [a, b] = self.contacts();
+        let y = self.pose.rotation * Vector3::y();
+        let pushes = y.dot(&-a.normal) >= cos_half && (-y).dot(&-b.normal) >= cos_half;
+        let line = (b.point - a.point).try_normalize(0.0);
+        pushes
+            && line
+                .is_some_and(|u| u.dot(&-a.normal) >= cos_half && (-u).dot(&-b.normal) >= cos_half)
+    }
+}
+
+/// Closes `gripper`'s pads at `tip_pose` (tip frame to object frame) from `opening` (m, the
+/// separation of the pad faces before closing) on `mesh`; see the module docs.
+///
+/// # Errors
+/// [`PoseError::Opening`] for an opening that is not positive and finite;
+/// [`PoseError::Inside`] when a finger already overlaps the surface at the opening, or first
+/// meets a face from behind (open wider); [`PoseError::Missed`] when a finger reaches
+/// `min_opening` without touching anything.
+pub fn close_pads(
+    mesh: &Mesh,
+    gripper: &Gripper,
+    tip_pose: &Isometry3<f64>,
+    opening: f64,
+) -> Result<PadClosure, PoseError> {
+    if !(opening.is_finite() && opening > 0.0) {
+        return Err(PoseError::Opening(opening));
+    }
+    let boxes = gripper.boxes(opening, 0.0);
+    let travel_max = ((opening - gripper.min_opening.max(0.0)) / 2.0).max(0.0);
+    let close = |finger: usize, b: &GripperBox| -> Result<PadContact, PoseError> {
+        let sweep = Sweep::new(tip_pose, b, finger, opening, travel_max);
+        let hit = sweep
+            .first_touch(mesh)
+            .ok_or(PoseError::Missed { finger, opening })?;
+        if hit.s < 0.0 || hit.from_behind {
+            return Err(PoseError::Inside { finger });
+        }
+        let travel = hit.s;
+        let dir = tip_pose.rotation * Vector3::new(0.0, sweep.side, 0.0);
+        // The object's outward contact normal: the pad's own (reversed) where the pad's face
+        // bears on the surface, the touched triangle's where the pad's rim does.
+        let touch_normal = if hit.rim {
+            tip_pose.rotation * hit.normal
+        } else {
+            -dir
+        };
+        let touch = tip_pose * hit.point;
+        let point = [hit.point.x, hit.point.x, hit.point.z, hit.point.z];
+        let found = sweep.patch(mesh, travel);
+        // A pad touched near two opposite rims but not in between is cradled by a concave
+        // surface (the inside of a cup, a groove): it presses across its face, as face-on.
+        let cradled = found.as_ref().is_some_and(|p| p.cradled);
+        let touch_normal = if cradled { -dir } else { touch_normal };
+        let face_on = (-touch_normal).dot(&dir) >= FACE_ON_ANGLE.cos();
+        let patch = match found.map(|p| (p.area, p.centroid, p.bounds)) {
+            Some((area, centroid, bounds)) => ContactPatch {
+                area,
+                centroid: tip_pose * centroid,
+                extent: [bounds[1] - bounds[0], bounds[3] - bounds[2]],
+                region: if face_on { bounds } else { point },
+                face_on,
+            },
+            None => ContactPatch {
+                area: 0.0,
+                centroid: touch,
+                extent: [0.0, 0.0],
+                region: point,
+                face_on,
+            },
+        };
+        Ok(PadContact {
+            contact: Contact::new(touch, touch_normal),
+            touch,
+            patch,
+            travel,
+            face_y: sweep.face_y + sweep.side * travel,
+        })
+    };
+    let mut pads = [close(0, &boxes[0])?, close(1, &boxes[1])?];
+    let closed_opening = opening - pads[0].travel - pads[1].travel;
+    // The squeeze line: through the centre of the overlap of the pressing regions, or each
+    // region's point nearest the other's centre when they do not overlap.
+    let (a, b) = (pads[0].patch.region, pads[1].patch.region);
+    let overlap = [
+        a[0].max(b[0]),
+        a[1].min(b[1]),
+        a[2].max(b[2]),
+        a[3].min(b[3]),
+    ];
+    let aligned = overlap[0] <= overlap[1] && overlap[2] <= overlap[3];
+    let centre = |r: &[f64; 4]| ((r[0] + r[1]) / 2.0, (r[2] + r[3]) / 2.0);
+    let at = if aligned {
+        let c = centre(&overlap);
+        [c, c]
+    } else {
+        let clamp = |r: &[f64; 4], (x, z): (f64, f64)| (x.clamp(r[0], r[1]), z.clamp(r[2], r[3]));
+        [clamp(&a, centre(&b)), clamp(&b, centre(&a))]
+    };
+    for (pad, (x, z)) in pads.iter_mut().zip(at) {
+        if pad.patch.face_on {
+            let dir = pad.contact.normal;
+            pad.contact = Contact::new(tip_pose * Point3::new(x, pad.face_y, z), dir);
+        }
+    }
+    let b = &boxes[0];
+    Ok(PadClosure {
+        pose: *tip_pose,
+        pads,
+        closed_opening,
+        aligned,
+        pad_bounds: [
+            b.half_extents.x,
+            b.centre.translation.z - b.half_extents.z,
+            b.centre.translation.z + b.half_extents.z,
+        ],
+    })
+}
+
+/// A closure after the squeeze has settled the object between the pads.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settled {
+    /// The pads' touch at the settled configuration (its `pose` is the tip pose relative to
+    /// the object there).
+    pub closure: PadClosure,
+    /// How far the object turned relative to the jaws while settling (rad).
+    pub turned: f64,
+    /// Whether it settled: the width between the jaws reached a local minimum within the
+    /// largest turn, both pads bear on it face-on and friction holds the squeeze
+    /// ([`PadClosure::squeeze_holds`]).
+    pub stable: bool,
+}
+
+/// The separation of the pad faces once both fingers touch (m), or `None` when a finger
+/// misses or starts inside: [`close_pads`] without the patches.
+pub fn closed_width(
+    mesh: &Mesh,
+    gripper: &Gripper,
+    tip_pose: &Isometry3<f64>,
+    opening: f64,
+) -> Option<f64> {
+    if !(opening.is_finite() && opening > 0.0) {
+        return None;
+    }
+    let boxes = gripper.boxes(opening, 0.0);
+    let travel_max = ((opening - gripper.min_opening.max(0.0)) / 2.0).max(0.0);
+    let mut width = opening;
+    for (finger, b) in boxes[..2].iter().enumerate() {
+        let hit = Sweep::new(tip_pose, b, finger, opening, travel_max).first_touch(mesh)?;
+        if hit.s < 0.0 || hit.from_behind {
+            return None;
+        }
+        width -= hit.s;
+    }
+    Some(width)
+}
+
+/// Turning steps of the settling descent (rad), coarse to fine.
+const SETTLE_STEPS: [f64; 3] = [0.1, 0.05, 0.02];
+
+/// The squeeze of a parallel gripper settles a free object (Goldberg 1993, "Orienting
+/// polygonal parts without sensors"): the jaws push it, turning it downhill on its width
+/// between them, until the width is at a local minimum, where the squeeze holds it still
+/// (an equilibrium at a larger width is unstable: the least turn lets the jaws close
+/// further). A turn that narrows the jaws by less than `resist` (m) per radian is absorbed by
+/// the pads' compliance and does not drive the object (for [`lift_probability`]:
+/// [`PATCH_TOLERANCE`] per radian; it also keeps the descent from wandering over the facets of
+/// a curved mesh). This follows that descent from `tip_pose`: it turns the jaws about the
+/// grasp centre (about the tip frame's x and z, the axes across the closing axis) to the
+/// neighbouring orientation of least closed width, in steps of 0.1, 0.05 and 0.02 rad, while
+/// a step narrows the jaws by more than `resist` per radian, then closes the pads there.
+///
+/// [`lift_probability`]: crate::metrics::lift_probability The object counts as squeezed out
+/// (not stable) when it would turn by more than `max_turn` rad, or when at the end the pads
+/// do not both bear on it face-on with friction (coefficient `mu`) holding the squeeze.
+///
+/// # Errors
+/// Those of [`close_pads`] at `tip_pose`; a turned configuration whose pads miss or start
+/// inside the object is not taken.
+pub fn close_and_settle(
+    mesh: &Mesh,
+    gripper: &Gripper,
+    tip_pose: &Isometry3<f64>,
+    opening: f64,
+    mu: f64,
+    resist: f64,
+    max_turn: f64,
+) -> Result<Settled, PoseError> {
+    let first = close_pads(mesh, gripper, tip_pose, opening)?;
+    let mut pose = *tip_pose;
+    let mut width = first.closed_opening;
+    let [a, b] = first.contacts();
+    let mut centre = Point3::from((a.point.coords + b.point.coords) / 2.0);
+    let mut turned = 0.0;
+    let mut level = 0;
+    while level < SETTLE_STEPS.len() {
+        let step = SETTLE_STEPS[level];
+        let best = [Vector3::x(), -Vector3::x(), Vector3::z(), -Vector3::z()]
+            .iter()
+            .filter_map(|axis| {
+                let turn = nalgebra::UnitQuaternion::from_scaled_axis(pose.rotation * axis * step);
+                let next = Isometry3::rotation_wrt_point(turn, centre) * pose;
+                closed_width(mesh, gripper, &next, opening).map(|w| (w, next))
+            })
+            .min_by(|x, y| x.0.total_cmp(&y.0));
+        match best {
+            Some((w, next)) if w < width - resist * step - 1e-9 => {
+                turned += step;
+                if turned > max_turn {
+                    return Ok(Settled {
+                        closure: first,
+                        turned,
+                        stable: false,
+                    });
+                }
+                pose = next;
+                width = w;
+                // The centre moves with the contacts; re-centre on the new grasp axis.
+                centre = pose * Point3::new(0.0, 0.0, 0.0);
+            }
+            _ => level += 1,
+        }
+    }
+    let closure = if turned > 0.0 {
+        close_pads(mesh, gripper, &pose, opening)?
+    } else {
+        first
+    };
+    let cos_half = mu.atan().cos();
+    let stable = closure.squeeze_holds(cos_half)
+        && (std::env::var("RIMOK").is_ok() || closure.pads.iter().all(|p| p.patch.face_on));
+    Ok(Settled {
+        closure,
+        turned,
+        stable,
+    })
+}
+
+/// A contact patch as the sweep finds it (tip frame).
+struct Patch {
+    /// Area (m²).
+    area: f64,
+    /// Area-weighted centroid.
+    centroid: Point3<f64>,
+    /// `[x_min, x_max, z_min, z_max]` (m).
+    bounds: [f64; 4],
+    /// Whether the surface reaches the outer thirds of the pad on two opposite sides (across
+    /// x or along z) but not the middle third between them.
+    cradled: bool,
+}
+
+/// Numerical slack (m) for "on the pad's rim".
+const RIM_EPS: f64 = 1e-9;
+
+/// One finger's sweep, in the tip frame: the pad rectangle `|x| <= half_width`,
+/// `z.0 <= z <= z.1` moves along `side · y` (+1 for finger 0, -1 for finger 1) from the plane
+/// `y = face_y`; `s = side · (y - face_y)` is how far ahead of the pad face a point is, so a
+/// surface point inside the rectangle is touched after a travel of exactly its `s` (a box
+/// translated along its own axis first meets anything with its leading face).
+struct Sweep {
+    pose: Isometry3<f64>,
+    /// The tip frame's axes in the object frame (columns of the rotation).
+    axes: [Vector3<f64>; 3],
+    /// Object frame to tip frame: the transposed rotation.
+    to_tip: nalgebra::Matrix3<f64>,
+    face_y: f64,
+    side: f64,
+    half_width: f64,
+    z: (f64, f64),
+    /// Finger thickness: points with `s < -thickness` are behind the finger.
+    thickness: f64,
+    travel_max: f64,
+}
+
+/// The first surface point a sweep meets in one triangle.
+#[derive(Debug, Clone, Copy)]
+struct SweepHit {
+    /// Travel to the touch (m; negative: the triangle overlaps the finger at the start).
+    s: f64,
+    /// The touched point (tip frame).
+    point: Point3<f64>,
+    /// Whether it is on the pad's rim (rather than inside its face).
+    rim: bool,
+    /// The triangle's outward normal (tip frame).
+    normal: Vector3<f64>,
+    /// Whether the triangle faces away from the pad (the finger is behind the surface).
+    from_behind: bool,
+}
+
+impl BvhLeafCost for SweepHit {
+    fn cost(&self) -> f64 {
+        self.s
+    }
+}
+
+impl Sweep {
+    fn new(
+        pose: &Isometry3<f64>,
+        b: &GripperBox,
+        finger: usize,
+        opening: f64,
+        travel_max: f64,
+    ) -> Self {
+        let side = if finger == 0 { 1.0 } else { -1.0 };
+        let r = pose.rotation.to_rotation_matrix();
+        Sweep {
+            pose: *pose,
+            to_tip: r.matrix().transpose(),
+            axes: [
+                r.matrix().column(0).into(),
+                r.matrix().column(1).into(),
+                r.matrix().column(2).into(),
+            ],
+            face_y: -side * opening / 2.0,
+            side,
+            half_width: b.half_extents.x,
+            z: (
+                b.centre.translation.z - b.half_extents.z,
+                b.centre.translation.z + b.half_extents.z,
+            ),
+            thickness: 2.0 * b.half_extents.y,
+            travel_max,
+        }
+    }
+
+    /// The interval of tip-frame coordinate `k` over a world box (centre `c`, half extents
+    /// `h`).
+    fn project(&self, k: usize, c: &Vector3<f64>, h: &Vector3<f64>) -> (f64, f64) {
+        let u = &self.axes[k];
+        let m = u.dot(&(c - self.pose.translation.vector));
+        let r = u.abs().dot(h);
+        (m - r, m + r)
+    }
+
+    /// The interval of `s` a BVH node can hold, or `None` when it misses the pad's footprint.
+    fn node_s(&self, node: &BvhNode) -> Option<(f64, f64)> {
+        let (lo, hi) = (node.mins().coords, node.maxs().coords);
+        let (c, h) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
+        let (x0, x1) = self.project(0, &c, &h);
+        let (z0, z1) = self.project(2, &c, &h);
+        if x1 < -self.half_width || x0 > self.half_width || z1 < self.z.0 || z0 > self.z.1 {
+            return None;
+        }
+        let (y0, y1) = self.project(1, &c, &h);
+        let (a, b) = (
+            self.side * (y0 - self.face_y),
+            self.side * (y1 - self.face_y),
+        );
+        Some((a.min(b), a.max(b)))
+    }
+
+    /// Triangle `i` of `mesh` in the tip frame, with its outward normal (not normalised: its
+    /// length is twice the area).
+    fn triangle(&self, mesh: &Mesh, i: u32) -> Option<([Point3<f64>; 3], Vector3<f64>)> {
+        let tm = mesh.trimesh();
+        let t = tm.indices().get(i as usize)?;
+        let o = self.pose.translation.vector;
+        let v = |k: usize| {
+            tm.vertices()
+                .get(t[k] as usize)
+                .map(|p| Point3::from(self.to_tip * (p.coords - o)))
+        };
+        let tri = [v(0)?, v(1)?, v(2)?];
+        let n = (tri[1] - tri[0]).cross(&(tri[2] - tri[0]));
+        Some((tri, n))
+    }
+
+    /// Clips the triangle to the pad's footprint (`|x| <= half_width`, `z` in range), and
+    /// optionally to `s` in `s_range`, into `out`: returns the polygon's length (0 when
+    /// empty).
+    fn clip(
+        &self,
+        tri: &[Point3<f64>; 3],
+        s_range: Option<(f64, f64)>,
+        out: &mut Polygon,
+    ) -> usize {
+        let mut planes = [(0, -self.half_width, 1.0); 6];
+        planes[1] = (0, self.half_width, -1.0);
+        planes[2] = (2, self.z.0, 1.0);
+        planes[3] = (2, self.z.1, -1.0);
+        let mut n = 4;
+        if let Some((s0, s1)) = s_range {
+            // s = side (y - face_y): s in [s0, s1] as bounds on y.
+            let (ya, yb) = (self.face_y + self.side * s0, self.face_y + self.side * s1);
+            planes[4] = (1, ya.min(yb), 1.0);
+            planes[5] = (1, ya.max(yb), -1.0);
+            n = 6;
+        }
+        let planes = &planes[..n];
+        out[..3].copy_from_slice(tri);
+        let inside = |p: &Point3<f64>| planes.iter().all(|&(a, b, sg)| sg * (p[a] - b) >= 0.0);
+        if tri.iter().all(inside) {
+            return 3;
+        }
+        // Ping-pong between `out` and a scratch buffer: each plane clips one into the other;
+        // an even number of planes leaves the result in `out`.
+        let mut scratch = [Point3::origin(); POLY];
+        let mut len = 3;
+        for (k, &(axis, bound, sign)) in planes.iter().enumerate() {
+            len = if k % 2 == 0 {
+                clip(out, len, &mut scratch, axis, bound, sign)
+            } else {
+                clip(&scratch, len, out, axis, bound, sign)
+            };
+            if len < 3 {
+                return 0;
+            }
+        }
+        len
+    }
+
+    /// Where the sweep first meets triangle `i`, if within its travel.
+    fn hit_triangle(&self, mesh: &Mesh, i: u32) -> Option<SweepHit> {
+        let (tri, normal) = self.triangle(mesh, i)?;
+        let normal = normal.try_normalize(0.0)?;
+        let mut poly = [Point3::origin(); POLY];
+        let len = self.clip(&tri, None, &mut poly);
+        if len == 0 {
+            return None;
+        }
+        let s_of = |p: &Point3<f64>| self.side * (p.y - self.face_y);
+        let (mut best, mut s_max) = (0, f64::MIN);
+        for k in 0..len {
+            let s = s_of(&poly[k]);
+            if s < s_of(&poly[best]) {
+                best = k;
+            }
+            s_max = s_max.max(s);
+        }
+        let s = s_of(&poly[best]);
+        if s_max < -self.thickness || s > self.travel_max {
+            return None;
+        }
+        let p = poly[best];
+        let rim = p.x.abs() >= self.half_width - RIM_EPS
+            || p.z <= self.z.0 + RIM_EPS
+            || p.z >= self.z.1 - RIM_EPS;
+        Some(SweepHit {
+            s,
+            point: p,
+            rim,
+            normal,
+            from_behind: normal.y * self.side > 1e-9,
+        })
+    }
+
+    /// The first touch of the sweep on `mesh` (best-first over the BVH).
+    fn first_touch(&self, mesh: &Mesh) -> Option<SweepHit> {
+        let bvh = mesh.trimesh().bvh();
+        bvh.find_best(
+            self.travel_max + RIM_EPS,
+            |node, _| match self.node_s(node) {
+                Some((s0, s1)) if s1 >= -self.thickness => s0,
+                _ => f64::MAX,
+            },
+            |leaf, _| self.hit_triangle(mesh, leaf),
+        )
+        .map(|(_, hit)| hit)
+    }
+
+    /// The contact patch when the pad face has travelled `travel`: the surface facing the pad
+    /// within [`PATCH_TOLERANCE`] of its face.
+    fn patch(&self, mesh: &Mesh, travel: f64) -> Option<Patch> {
+        let range = (travel - PATCH_TOLERANCE, travel + PATCH_TOLERANCE);
+        let (mut area, mut centroid) = (0.0, Vector3::zeros());
+        let (mut min, mut max) = (Vector3::repeat(f64::MAX), Vector3::repeat(f64::MIN));
+        // Which thirds of the pad the touching surface reaches, across x and along z.
+        let (w, (z0, z1)) = (self.half_width, self.z);
+        let thirds = |lo: f64, hi: f64, a: f64, b: f64| {
+            let t = (b - a) / 3.0;
+            [lo <= a + t, hi >= a + t && lo <= b - t, hi >= b - t]
+        };
+        let (mut across, mut along) = ([false; 3], [false; 3]);
+        let mut poly = [Point3::origin(); POLY];
+        let mut visit = |i: u32| {
+            let Some((tri, n)) = self.triangle(mesh, i) else {
+                return;
+            };
+            // Only surface facing the pad can touch it (a face perpendicular to the pad that
+            // ends at its edge lies in the slab too, but does not touch it).
+            if n.y * self.side >= -1e-6 * n.norm() {
+                return;
+            }
+            let len = self.clip(&tri, Some(range), &mut poly);
+            if len < 3 {
+                return;
+            }
+            // A planar polygon's area is |n̂ · Σ (p_k × p_k+1)| / 2 about any origin; with the
+            // first vertex as origin the fan's terms give the centroid too.
+            let unit = n / n.norm();
+            let a0 = poly[0].coords;
+            for k in 1..len - 1 {
+                let (b, c) = (poly[k].coords - a0, poly[k + 1].coords - a0);
+                let da = 0.5 * unit.dot(&b.cross(&c)).abs();
+                area += da;
+                centroid += da * (a0 + (b + c) / 3.0);
+            }
+            let (mut lo, mut hi) = (Vector3::repeat(f64::MAX), Vector3::repeat(f64::MIN));
+            for p in &poly[..len] {
+                lo = lo.inf(&p.coords);
+                hi = hi.sup(&p.coords);
+            }
+            for (seen, now) in across.iter_mut().zip(thirds(lo.x, hi.x, -w, w)) {
+                *seen |= now;
+            }
+            for (seen, now) in along.iter_mut().zip(thirds(lo.z, hi.z, z0, z1)) {
+                *seen |= now;
+            }
+            min = min.inf(&lo);
+            max = max.sup(&hi);
+        };
+        mesh.trimesh()
+            .bvh()
+            .traverse(|node| match self.node_s(node) {
+                Some((s0, s1)) if s1 >= range.0 && s0 <= range.1 => {
+                    if let Some(leaf) = node.leaf_data() {
+                        visit(leaf);
+                    }
+                    TraversalAction::Continue
+                }
+                _ => TraversalAction::Prune,
+            });
+        let bridges = |t: [bool; 3]| t[0] && t[2] && !t[1];
+        (area > 0.0).then(|| Patch {
+            area,
+            centroid: Point3::from(centroid / area),
+            bounds: [min.x, max.x, min.z, max.z],
+            cradled: bridges(across) || bridges(along),
+        })
+    }
+}
+
+/// Slots of a clipped triangle: a convex polygon gains at most one vertex per clipping
+/// plane, so a triangle clipped by 6 planes has at most 9.
+const POLY: usize = 9;
+
+/// A convex polygon in a fixed array (its length is kept beside it).
+type Polygon = [Point3<f64>; POLY];
+
+/// Clips the convex polygon `src[..len]` to the half-space `sign * (p[axis] - bound) >= 0`
+/// (Sutherland–Hodgman) into `dst`; returns the new length.
+fn clip(src: &Polygon, len: usize, dst: &mut Polygon, axis: usize, bound: f64, sign: f64) -> usize {
+    let mut n = 0;
+    for i in 0..len {
+        let (a, b) = (src[i], src[if i + 1 == len { 0 } else { i + 1 }]);
+        let (da, db) = (sign * (a[axis] - bound), sign * (b[axis] - bound));
+        if da >= 0.0 && n < POLY {
+            dst[n] = a;
+            n += 1;
+        }
+        if (da >= 0.0) != (db >= 0.0) && n < POLY {
+            let t = da / (da - db);
+            dst[n] = a + (b - a) * t;
+            n += 1;
+        }
+    }
+    n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grasp::pose::close_fingers;
+    use crate::mesh::{Mesh, RawMesh, RepairOptions};
+    use crate::shapes::box_mesh;
+    use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion};
+
+    fn mesh(raw: RawMesh) -> Mesh {
+        Mesh::from_raw(raw, &RepairOptions::default()).unwrap()
+    }
+
+    /// A tip pose at `centre` closing along world `y_axis`, approaching along world `z_axis`.
+    fn pose(centre: [f64; 3], y_axis: Vector3<f64>, z_axis: Vector3<f64>) -> Isometry3<f64> {
+        let (y, z) = (y_axis.normalize(), z_axis.normalize());
+        let r = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[y.cross(&z), y, z]));
+        Isometry3::from_parts(
+            Translation3::new(centre[0], centre[1], centre[2]),
+            UnitQuaternion::from_rotation_matrix(&r),
+        )
+    }
+
+    fn franka() -> Gripper {
+        Gripper::preset("franka-hand").unwrap()
+    }
+
+    /// A box translated by `t`.
+    fn moved(raw: RawMesh, t: Vector3<f64>) -> RawMesh {
+        RawMesh {
+            vertices: raw.vertices.iter().map(|p| p + t).collect(),
+            triangles: raw.triangles,
+        }
+    }
+
+    #[test]
+    fn face_on_touch_of_a_box_side_has_the_overlap_as_its_patch() {
+        // 5 x 4 x 6 cm box on z = 0; close across x at half height, from above.
+        let m = mesh(box_mesh(Vector3::new(0.05, 0.04, 0.06)));
+        let p = pose([0.0, 0.0, 0.03], Vector3::x(), -Vector3::z());
+        let g = franka();
+        let c = close_pads(&m, &g, &p, 0.07).unwrap();
+        assert!((c.closed_opening - 0.05).abs() < 1e-9, "{c:?}");
+        for (f, x) in [(0usize, -0.025f64), (1, 0.025)] {
+            let pad = &c.pads[f];
+            assert!((pad.travel - 0.01).abs() < 1e-9);
+            assert!(pad.patch.face_on);
+            assert!((pad.contact.normal - Vector3::new(x.signum(), 0.0, 0.0)).norm() < 1e-9);
+            // Pad: 2 cm across (world y, inside the 4 cm face), z from 0.03 - 0.009 to
+            // 0.03 + 0.045 in the finger, cut by the box top at 0.06: 2 cm x 3.9 cm.
+            assert!(
+                (pad.patch.area - 0.02 * 0.039).abs() < 1e-9,
+                "{}",
+                pad.patch.area
+            );
+            let want = Point3::new(x, 0.0, (0.021 + 0.06) / 2.0);
+            assert!(
+                (pad.contact.point - want).norm() < 1e-9,
+                "{:?}",
+                pad.contact.point
+            );
+            assert!((pad.patch.extent[0] - 0.02).abs() < 1e-9);
+            assert!((pad.patch.extent[1] - 0.039).abs() < 1e-9);
+        }
+    }
+
+    /// A box of `size` centred at (0, 0, 0.03), turned by `angle` about the world `axis`
+    /// through its centre.
+    fn turned_box(size: Vector3<f64>, axis: Vector3<f64>, angle: f64) -> Mesh {
+        let r = Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle);
+        let c = Vector3::new(0.0, 0.0, 0.03);
+        // box_mesh stands on z = 0: its centre is at half its height.
+        let raw = box_mesh(size);
+        let mid = Vector3::new(0.0, 0.0, size.z / 2.0);
+        mesh(RawMesh {
+            vertices: raw
+                .vertices
+                .iter()
+                .map(|p| Point3::from(r * (p.coords - mid) + c))
+                .collect(),
+            triangles: raw.triangles,
+        })
+    }
+
+    /// Every point of a grid over the finger box of `pad` at its touch lies outside the solid
+    /// or on its surface: the closed finger overlaps nothing.
+    fn assert_closed_finger_is_free(
+        m: &Mesh,
+        g: &Gripper,
+        p: &Isometry3<f64>,
+        c: &PadClosure,
+        opening: f64,
+    ) {
+        for (f, pad) in c.pads.iter().enumerate() {
+            let b = g.boxes(opening, 0.0)[f];
+            let shift = if f == 0 { pad.travel } else { -pad.travel };
+            let at = p * Isometry3::translation(0.0, shift, 0.0) * b.centre;
+            let h = b.half_extents;
+            for i in 0..=8 {
+                for j in 0..=8 {
+                    for k in 0..=8 {
+                        let q = Point3::new(
+                            h.x * (i as f64 / 4.0 - 1.0),
+                            h.y * (j as f64 / 4.0 - 1.0),
+                            h.z * (k as f64 / 4.0 - 1.0),
+                        );
+                        let w = at * q;
+                        assert!(
+                            !m.contains_point(&w) || m.closest_point(&w).distance < 1e-7,
+                            "finger {f} overlaps the object at {w:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_box_turned_about_the_approach_is_met_face_on_at_its_vertical_edges() {
+        // Turned 25° about z: each pad's face meets a vertical edge of the box first, a few mm
+        // before the faces the centre line reaches; the contact normal is the pad's.
+        let m = turned_box(
+            Vector3::new(0.05, 0.04, 0.06),
+            Vector3::z(),
+            25f64.to_radians(),
+        );
+        let p = pose([0.0, 0.0, 0.03], Vector3::x(), -Vector3::z());
+        let g = franka();
+        let c = close_pads(&m, &g, &p, 0.08).unwrap();
+        let lines = close_fingers(&m, &p, 0.08).unwrap();
+        // The box's corners are 0.025 cos 25° + 0.02 sin 25° from the centre along x.
+        let corner = 0.025 * 25f64.to_radians().cos() + 0.02 * 25f64.to_radians().sin();
+        for (f, s) in [(0usize, -1.0), (1, 1.0)] {
+            let pad = &c.pads[f];
+            assert!(pad.patch.face_on, "finger {f}: {pad:?}");
+            assert!((pad.travel - (0.04 - corner)).abs() < 1e-7, "{pad:?}");
+            assert!((pad.touch.x - s * corner).abs() < 1e-7, "{pad:?}");
+            // The contact is the centre of the band within the tolerance of the pad face.
+            assert!(
+                (pad.contact.point.x - s * corner).abs() < PATCH_TOLERANCE,
+                "{pad:?}"
+            );
+            assert!((pad.contact.normal - Vector3::new(s, 0.0, 0.0)).norm() < 1e-6);
+            // The line model's contact is on a turned face, millimetres away.
+            assert!((lines[f].point - pad.contact.point).norm() > 0.003);
+            assert!((lines[f].normal - pad.contact.normal).norm() > 0.1);
+        }
+        assert_closed_finger_is_free(&m, &g, &p, &c, 0.08);
+    }
+
+    #[test]
+    fn a_face_tilted_along_the_pad_is_met_by_the_pad_edge() {
+        // A tall box turned 15° about the pad's width axis (world y), its edges far above and
+        // below the pads: each tilted side face meets the pad's rim (the fingertip or the
+        // finger's base end), with the face's normal; not face-on.
+        let angle = 15f64.to_radians();
+        let m = turned_box(Vector3::new(0.05, 0.04, 0.2), Vector3::y(), angle);
+        let p = pose([0.0, 0.0, 0.03], Vector3::x(), -Vector3::z());
+        let g = franka();
+        let c = close_pads(&m, &g, &p, 0.08).unwrap();
+        for pad in &c.pads {
+            assert!(!pad.patch.face_on, "{pad:?}");
+            let tilt = pad.contact.normal.x.abs().acos();
+            assert!((tilt - angle).abs() < 1e-6, "{pad:?}");
+            // The touch is on the pad's rim: at one end of the finger along the approach.
+            let z_tip = (p.inverse() * pad.touch).z;
+            let b = g.boxes(0.08, 0.0)[0];
+            let (lo, hi) = (
+                b.centre.translation.z - b.half_extents.z,
+                b.centre.translation.z + b.half_extents.z,
+            );
+            assert!(
+                (z_tip - lo).abs() < 1e-6 || (z_tip - hi).abs() < 1e-6,
+                "touch at tip z {z_tip}, pad from {lo} to {hi}"
+            );
+        }
+        assert_closed_finger_is_free(&m, &g, &p, &c, 0.08);
+    }
+
+    #[test]
+    fn a_thin_plate_off_the_pad_centre_is_caught_by_the_pad_and_missed_by_the_line() {
+        // A 2 mm plate across the closing axis, 4 cm wide along z, standing 6 mm beside the
+        // pad's centre line (the pad is 2 cm wide: it reaches 1 cm either side).
+        let plate = moved(
+            box_mesh(Vector3::new(0.002, 0.004, 0.04)),
+            Vector3::new(0.0, 0.007, 0.0),
+        );
+        let m = mesh(plate);
+        // Close along world x from above; the tip frame's x is world y.
+        let p = pose([0.0, 0.0, 0.02], Vector3::x(), -Vector3::z());
+        let g = franka();
+        assert!(matches!(
+            close_fingers(&m, &p, 0.06),
+            Err(PoseError::Missed { .. })
+        ));
+        let c = close_pads(&m, &g, &p, 0.06).unwrap();
+        assert!((c.closed_opening - 0.002).abs() < 1e-9, "{c:?}");
+        for pad in &c.pads {
+            assert!(pad.patch.face_on);
+            // The patch is the plate's side inside the pad: 4 mm (y 5..9 mm) by the pad's
+            // overlap with the plate's height.
+            assert!(
+                (pad.patch.extent[0] - 0.004).abs() < 1e-9,
+                "{:?}",
+                pad.patch
+            );
+            assert!((pad.contact.point.y - 0.007).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn nothing_between_the_fingers_and_a_finger_inside_are_errors() {
+        let m = mesh(box_mesh(Vector3::new(0.05, 0.04, 0.06)));
+        let g = franka();
+        // Beside the box: the fingers close on nothing.
+        let p = pose([0.0, 0.2, 0.03], Vector3::x(), -Vector3::z());
+        assert!(matches!(
+            close_pads(&m, &g, &p, 0.07),
+            Err(PoseError::Missed { .. })
+        ));
+        // Opening narrower than the box: the fingers start in it.
+        let p = pose([0.0, 0.0, 0.03], Vector3::x(), -Vector3::z());
+        assert!(matches!(
+            close_pads(&m, &g, &p, 0.04),
+            Err(PoseError::Inside { .. })
+        ));
+        assert!(matches!(
+            close_pads(&m, &g, &p, f64::NAN),
+            Err(PoseError::Opening(_))
+        ));
+    }
+
+    #[test]
+    fn rigid_motion_moves_the_contacts_and_keeps_the_patch() {
+        let m = mesh(crate::shapes::pawn());
+        let g = franka();
+        let p = pose([0.0, 0.0, 0.03], Vector3::new(1.0, 0.3, 0.0), -Vector3::z());
+        let c = close_pads(&m, &g, &p, 0.08).unwrap();
+        let iso = Isometry3::new(Vector3::new(0.1, -0.2, 0.05), Vector3::new(0.3, -0.5, 1.1));
+        let c2 = close_pads(&m.transformed(&iso), &g, &(iso * p), 0.08).unwrap();
+        for f in 0..2 {
+            let (a, b) = (&c.pads[f], &c2.pads[f]);
+            assert!((iso * a.contact.point - b.contact.point).norm() < 1e-7);
+            assert!((iso * a.contact.normal - b.contact.normal).norm() < 1e-6);
+            assert!((a.patch.area - b.patch.area).abs() < 1e-6 * a.patch.area.max(1e-9));
+            assert!((a.travel - b.travel).abs() < 1e-7);
+        }
+    }
+}

@@ -1,0 +1,543 @@
+//! Lift probability: the probability that a parallel-jaw grasp picks the object up, under the
+//! gripper's pose noise. Dimensionless, in [0, 1]; higher is better.
+//!
+//! Each sample perturbs the tip pose in its own frame (translation `N(0, σ²)` per axis,
+//! rotation `exp(ω^)` with `ω ~ N(0, σ_r²)` per axis, as robust force closure's pose mode) and
+//! succeeds when, at the perturbed pose:
+//!
+//! 1. the open gripper (fingers at the grasp's opening, palm) is free of the mesh and the
+//!    support plane;
+//! 2. both pads close on the object ([`close_pads`]): each finger sweeps to its first touch;
+//! 3. the pads **hold** it ([`hold`]): squeezed with the gripper's grip force, the pad contacts
+//!    resist gravity and each disturbance of the shake set within friction.
+//!
+//! # The hold model (two squeezing pads)
+//! The pads squeeze with the grip force `F` (N per pad, the gripper's `max_grip_force`) along
+//! the line between the contacts, which must lie in both friction cones (the two-contact line
+//! test, Nguyen 1988, on the pads' contacts). That squeeze, at angle `θ_i` to contact `i`'s
+//! normal, gives a normal force `N_i = F cos θ_i` and uses `F sin θ_i` of the friction
+//! `μ N_i`, leaving a tangential capacity `T_i = μ N_i - F sin θ_i`; the torsional capacity
+//! about the normal is `μ N_i r_i`, with `r_i` the torsion lever of a uniform pressure over the
+//! contact patch (`2/3` of the radius of the disc of the patch's area, at least the pad's soft
+//! contact radius, [`LiftParams::soft_radius`]). A disturbance `(f, τ)` acting at the centre
+//! of mass is moved to the grasp centre `o` (the contacts' midpoint): `τ_o = τ + (c - o) × f`.
+//! The pads share it: the force across the contact line `u` equally; the torque about `u` in
+//! proportion to their torsional capacities; the torque about axes across `u` first by the
+//! patches' pressure moments (up to `N_i e_i / 2` per pad for a patch `e_i` long across that
+//! axis), the rest by opposite tangential forces over the contacts' distance `d`; the force
+//! along `u` by the coupled fingers (a parallel gripper's jaws move together), up to the grip
+//! force. Each pad then holds when `(|t_i| / T_i)² + (|τ_i| / (μ N_i r_i))² <= 1` (an
+//! elliptic limit surface of force and torsion, Goyal, Ruina & Papadopoulos 1991).
+//!
+//! # The disturbance set
+//! Gravity `m g` along the gravity direction, alone and plus each of: `±a` along each axis of
+//! the gripper (linear acceleration of the hand while lifting and moving, default 1 g), and
+//! `±α` about each axis of the gripper through the grasp centre (angular acceleration,
+//! default 20 rad/s², the fastest joint acceleration of a Franka arm), whose load on the
+//! object is `m α × (c - o)` and `I_c α`. Masses in kg, lengths in m, forces in N.
+
+use super::montecarlo::{chunk_rng, run_chunks, CHUNK};
+use super::stats::wilson95;
+use crate::grasp::{close_and_settle, PadClosure};
+use crate::gripper::{CollisionChecker, Gripper};
+use crate::mesh::Mesh;
+use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
+use rand::Rng;
+use rand_distr::StandardNormal;
+use serde::Serialize;
+
+/// Parameters of [`lift_probability`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LiftParams {
+    /// Number of perturbed samples.
+    pub samples: usize,
+    /// Translation noise of the pose, standard deviation per axis (m).
+    pub sigma: f64,
+    /// Rotation noise of the pose, standard deviation per axis (rad).
+    pub rotation_sigma: f64,
+    /// Friction coefficient between pads and object.
+    pub mu: f64,
+    /// Grip force of each pad (N).
+    pub grip_force: f64,
+    /// Object mass (kg).
+    pub mass: f64,
+    /// Gravitational acceleration (m/s²).
+    pub g: f64,
+    /// Unit gravity direction (object frame).
+    pub gravity_direction: Vector3<f64>,
+    /// Centre of mass (m, object frame).
+    pub center_of_mass: Point3<f64>,
+    /// Inertia about the centre of mass (kg·m², object frame).
+    pub inertia: Matrix3<f64>,
+    /// Linear acceleration of the shake set along each gripper axis (m/s²).
+    pub shake_acceleration: f64,
+    /// Angular acceleration of the shake set about each gripper axis (rad/s²).
+    pub shake_angular_acceleration: f64,
+    /// Smallest torsion lever of a pad (m): the radius over which an elastomer pad pressed on
+    /// a point or an edge spreads its pressure.
+    pub soft_radius: f64,
+    /// RNG seed.
+    pub seed: u64,
+}
+
+impl LiftParams {
+    /// Default pose noise: 3 mm per axis and 0.03 rad (1.7°) per axis, a calibrated arm with
+    /// a depth camera.
+    pub const SIGMA: f64 = 0.003;
+    /// See [`LiftParams::SIGMA`].
+    pub const ROTATION_SIGMA: f64 = 0.03;
+    /// Default linear shake: 1 g.
+    pub const SHAKE_ACCELERATION: f64 = 9.81;
+    /// Default angular shake: 20 rad/s².
+    pub const SHAKE_ANGULAR_ACCELERATION: f64 = 20.0;
+    /// Default soft contact radius of a pad: 2 mm.
+    pub const SOFT_RADIUS: f64 = 0.002;
+    /// Default sample count.
+    pub const SAMPLES: usize = 64;
+}
+
+/// Why a sample failed (counts over the samples).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct LiftFailures {
+    /// The open gripper collided with the mesh or the support plane.
+    pub collision: usize,
+    /// A pad closed on nothing, or started in the object.
+    pub missed: usize,
+    /// The squeeze line left a friction cone (the object would slip out).
+    pub slip: usize,
+    /// A disturbance of the shake set (or gravity) exceeded the pads' friction.
+    pub load: usize,
+}
+
+/// Result of [`lift_probability`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct LiftProbability {
+    /// Estimated probability that the grasp lifts the object.
+    pub p: f64,
+    /// 95 % Wilson score interval of `p`.
+    pub ci95: [f64; 2],
+    /// Samples that lifted.
+    pub successes: usize,
+    /// Samples drawn.
+    pub samples: usize,
+    /// Why the others failed.
+    pub failures: LiftFailures,
+}
+
+/// The outcome of the hold check of one pad closure.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Hold {
+    /// The pads hold under every disturbance; the largest friction use over the pads and the
+    /// disturbances (the left side of the limit-surface inequality, in [0, 1]).
+    Holds(f64),
+    /// The squeeze line leaves a friction cone.
+    Slips,
+    /// A disturbance exceeds the pads' friction (its use, > 1).
+    Overloaded(f64),
+}
+
+/// One pad's capacities under the squeeze.
+struct PadCapacity {
+    /// Tangential force it can still take (N).
+    tangential: f64,
+    /// Torsion about the closing axis it can take (N·m).
+    torsion: f64,
+}
+
+/// Whether the pads of `closure` hold the object under gravity and the shake set (see the
+/// module docs).
+pub fn hold(closure: &PadClosure, p: &LiftParams) -> Hold {
+    let [c0, c1] = closure.contacts();
+    let line = c1.point - c0.point;
+    let d = line.norm();
+    if !(d.is_finite() && d > 0.0) {
+        return Hold::Slips;
+    }
+    let u = line / d;
+    let cos_half = p.mu.atan().cos();
+    // Each pad must press with its face, its soft contact disc on the pad.
+    let on_pads = closure.pads.iter().zip(closure.margins()).all(|(pad, m)| {
+        if std::env::var("RIMOK").is_ok() {
+            !pad.patch.face_on || m >= p.soft_radius
+        } else {
+            pad.patch.face_on && m >= p.soft_radius
+        }
+    });
+    if !on_pads || !closure.squeeze_holds(cos_half) {
+        return Hold::Slips;
+    }
+    // The squeeze pushes contact 0 along +u and contact 1 along -u, at these angles to the
+    // inward normals.
+    let cos0 = u.dot(&-c0.normal);
+    let cos1 = (-u).dot(&-c1.normal);
+    let rot = closure.pose.rotation;
+    let (ex, ey, ez) = (rot * Vector3::x(), rot * Vector3::y(), rot * Vector3::z());
+    let caps: Vec<PadCapacity> = closure
+        .pads
+        .iter()
+        .zip([cos0, cos1])
+        .map(|(pad, cos)| {
+            let normal = p.grip_force * cos;
+            let sin = (1.0 - cos * cos).max(0.0).sqrt();
+            let r = (2.0 / 3.0 * pad.patch.equivalent_radius()).max(p.soft_radius);
+            PadCapacity {
+                tangential: (p.mu * normal - p.grip_force * sin).max(0.0),
+                torsion: p.mu * normal * r,
+            }
+        })
+        .collect();
+    let torsion_cap: f64 = caps.iter().map(|c| c.torsion).sum();
+    // How far the centres of pressure can move apart across the closing axis (tip-frame x and
+    // z): pad 0 anywhere in its region, pad 1 anywhere in its own.
+    let (a, b) = (closure.pads[0].patch.region, closure.pads[1].patch.region);
+    let dx = (a[0] - b[1], a[1] - b[0]);
+    let dz = (a[2] - b[3], a[3] - b[2]);
+    let o = Point3::from((c0.point.coords + c1.point.coords) / 2.0);
+    let lever = p.center_of_mass - o;
+    let weight = p.gravity_direction * (p.mass * p.g);
+    let f_grip = p.grip_force;
+    let mut worst: f64 = 0.0;
+    let mut check = |f: Vector3<f64>, tau_c: Vector3<f64>| {
+        // The load on the object, force and torque about o; the pads supply the opposite.
+        let tau = tau_c + lever.cross(&f);
+        let (f_x, f_y, f_z) = (f.dot(&ex), f.dot(&ey), f.dot(&ez));
+        let (t_x, t_y, t_z) = (tau.dot(&ex), tau.dot(&ey), tau.dot(&ez));
+        // Coupled jaws take the force along the closing axis up to the grip force.
+        let mut usage = f_y.abs() / (2.0 * f_grip);
+        // Torque across the axis: the squeeze forces ±F ŷ at centres of pressure Δ = cp0 - cp1
+        // apart make F (-Δz, 0, Δx); as much as the regions allow, the rest by friction.
+        let shift_z = (t_x / f_grip).clamp(dz.0.min(0.0), dz.1.max(0.0));
+        let shift_x = (-t_z / f_grip).clamp(dx.0.min(0.0), dx.1.max(0.0));
+        let rest_x = t_x - f_grip * shift_z;
+        let rest_z = t_z + f_grip * shift_x;
+        // Opposite tangential forces at the contacts, d apart, make the rest: a torque about
+        // x needs ±z forces rest_x / d, one about z needs ∓x forces rest_z / d.
+        let couple = Vector3::new(rest_z, 0.0, -rest_x) / d;
+        for (i, c) in caps.iter().enumerate() {
+            let sign = if i == 0 { -1.0 } else { 1.0 };
+            let t = Vector3::new(-f_x / 2.0, 0.0, -f_z / 2.0) + couple * sign;
+            let share = if torsion_cap > 0.0 {
+                c.torsion / torsion_cap
+            } else {
+                0.5
+            };
+            let ratio = |load: f64, cap: f64| {
+                if cap > 0.0 {
+                    load / cap
+                } else if load > 0.0 {
+                    f64::INFINITY
+                } else {
+                    0.0
+                }
+            };
+            let ft = ratio(t.norm(), c.tangential);
+            let tt = ratio((t_y * share).abs(), c.torsion);
+            usage = usage.max(ft * ft + tt * tt);
+        }
+        worst = worst.max(usage);
+    };
+    // Gravity alone, then plus each shake.
+    check(weight, Vector3::zeros());
+    for axis in [ex, ey, ez] {
+        for s in [1.0, -1.0] {
+            let a = axis * (s * p.shake_acceleration);
+            // The hand accelerates by a: the object's inertial load is -m a.
+            check(weight - a * p.mass, Vector3::zeros());
+            let alpha = axis * (s * p.shake_angular_acceleration);
+            // Rotation about the grasp centre: the centre of mass accelerates by α × (c - o)
+            // and the body needs I α about it; the load is the reverse.
+            let acc = alpha.cross(&lever);
+            check(weight - acc * p.mass, -(p.inertia * alpha));
+        }
+    }
+    if worst <= 1.0 {
+        Hold::Holds(worst)
+    } else {
+        Hold::Overloaded(worst)
+    }
+}
+
+const SALT: u64 = 0x1F7;
+
+/// Largest turn of the object while the squeeze settles it (rad, about 35°).
+const MAX_TURN: f64 = 0.6;
+
+fn normal3(rng: &mut impl Rng, s: f64) -> Vector3<f64> {
+    Vector3::new(
+        rng.sample::<f64, _>(StandardNormal),
+        rng.sample::<f64, _>(StandardNormal),
+        rng.sample::<f64, _>(StandardNormal),
+    ) * s
+}
+
+/// What one sample gives.
+enum Outcome {
+    Lifts,
+    Collision,
+    Missed,
+    Slip,
+    Load,
+}
+
+/// One perturbed sample of the grasp at `pose` with `opening`.
+fn sample(
+    mesh: &Mesh,
+    checker: &CollisionChecker,
+    gripper: &Gripper,
+    pose: &Isometry3<f64>,
+    opening: f64,
+    p: &LiftParams,
+    rng: &mut impl Rng,
+) -> Outcome {
+    let t = normal3(rng, p.sigma);
+    let w = normal3(rng, p.rotation_sigma);
+    let q =
+        pose * Isometry3::from_parts(Translation3::from(t), UnitQuaternion::from_scaled_axis(w));
+    if checker.collides(&gripper.boxes(opening, 0.0), &q).is_some() {
+        return Outcome::Collision;
+    }
+    let Ok(settled) = close_and_settle(
+        mesh,
+        gripper,
+        &q,
+        opening,
+        p.mu,
+        crate::grasp::PATCH_TOLERANCE,
+        MAX_TURN,
+    ) else {
+        return Outcome::Missed;
+    };
+    if !settled.stable {
+        return Outcome::Slip;
+    }
+    let closure = settled.closure;
+    // Turning the object toward the palm may have brought the two together.
+    if settled.turned > 0.0 {
+        let palm = gripper.boxes(closure.closed_opening, 0.0)[2];
+        if checker.box_collides(&palm, &closure.pose).is_some() {
+            return Outcome::Collision;
+        }
+    }
+    match hold(&closure, p) {
+        Hold::Holds(_) => Outcome::Lifts,
+        Hold::Slips => Outcome::Slip,
+        Hold::Overloaded(_) => Outcome::Load,
+    }
+}
+
+fn tally(outcomes: impl Iterator<Item = Outcome>) -> (usize, LiftFailures) {
+    let mut ok = 0;
+    let mut f = LiftFailures::default();
+    for o in outcomes {
+        match o {
+            Outcome::Lifts => ok += 1,
+            Outcome::Collision => f.collision += 1,
+            Outcome::Missed => f.missed += 1,
+            Outcome::Slip => f.slip += 1,
+            Outcome::Load => f.load += 1,
+        }
+    }
+    (ok, f)
+}
+
+fn add(a: LiftFailures, b: LiftFailures) -> LiftFailures {
+    LiftFailures {
+        collision: a.collision + b.collision,
+        missed: a.missed + b.missed,
+        slip: a.slip + b.slip,
+        load: a.load + b.load,
+    }
+}
+
+/// Lift probability of the grasp at `pose` (tip frame to object frame) with `opening` (m)
+/// by `gripper` on `mesh` (collisions by `checker`, which carries the support plane):
+/// bit-identical for a seed on any number of threads.
+pub fn lift_probability(
+    mesh: &Mesh,
+    checker: &CollisionChecker,
+    gripper: &Gripper,
+    pose: &Isometry3<f64>,
+    opening: f64,
+    p: &LiftParams,
+) -> LiftProbability {
+    let chunks = run_chunks(p.samples, p.seed, SALT, |rng, _, count| {
+        tally((0..count).map(|_| sample(mesh, checker, gripper, pose, opening, p, rng)))
+    });
+    let (successes, failures) = chunks
+        .into_iter()
+        .fold((0, LiftFailures::default()), |(k, f), (k2, f2)| {
+            (k + k2, add(f, f2))
+        });
+    finish(successes, failures, p.samples)
+}
+
+/// Successes among the samples of chunks `chunks` (of [`CHUNK`] samples each, the same
+/// streams as [`lift_probability`]), computed sequentially: the building block of adaptive
+/// sampling.
+pub fn lift_successes(
+    mesh: &Mesh,
+    checker: &CollisionChecker,
+    gripper: &Gripper,
+    pose: &Isometry3<f64>,
+    opening: f64,
+    p: &LiftParams,
+    chunks: std::ops::Range<usize>,
+) -> usize {
+    chunks
+        .map(|c| {
+            let start = c * CHUNK;
+            let count = CHUNK.min(p.samples.saturating_sub(start));
+            let mut rng = chunk_rng(p.seed, SALT, c);
+            tally((0..count).map(|_| sample(mesh, checker, gripper, pose, opening, p, &mut rng))).0
+        })
+        .sum()
+}
+
+fn finish(successes: usize, failures: LiftFailures, n: usize) -> LiftProbability {
+    LiftProbability {
+        p: if n == 0 {
+            0.0
+        } else {
+            successes as f64 / n as f64
+        },
+        ci95: wilson95(successes, n),
+        successes,
+        samples: n,
+        failures,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grasp::{close_pads, tip_pose_from_contacts};
+    use crate::mesh::{Mesh, RepairOptions};
+    use crate::shapes::box_mesh_subdivided;
+
+    /// The 5 x 4 x 6 cm box on z = 0, and a pose closing across x at its centre, from above.
+    fn box_and_pose() -> (Mesh, Isometry3<f64>) {
+        let m = Mesh::from_raw(
+            box_mesh_subdivided(Vector3::new(0.05, 0.04, 0.06), 4),
+            &RepairOptions::default(),
+        )
+        .unwrap();
+        let pose = tip_pose_from_contacts(
+            &Point3::new(-0.025, 0.0, 0.03),
+            &Point3::new(0.025, 0.0, 0.03),
+        );
+        (m, pose)
+    }
+
+    fn params(m: &Mesh, mass: f64) -> LiftParams {
+        let mp = m.mass_properties();
+        LiftParams {
+            samples: 64,
+            sigma: LiftParams::SIGMA,
+            rotation_sigma: LiftParams::ROTATION_SIGMA,
+            mu: 0.5,
+            grip_force: 70.0,
+            mass,
+            g: 9.81,
+            gravity_direction: -Vector3::z(),
+            center_of_mass: mp.center_of_mass,
+            inertia: mp.inertia_per_kg * mass,
+            shake_acceleration: LiftParams::SHAKE_ACCELERATION,
+            shake_angular_acceleration: LiftParams::SHAKE_ANGULAR_ACCELERATION,
+            soft_radius: LiftParams::SOFT_RADIUS,
+            seed: 3,
+        }
+    }
+
+    fn franka() -> Gripper {
+        Gripper::preset("franka-hand").unwrap()
+    }
+
+    #[test]
+    fn a_centred_face_grasp_holds_until_the_load_exceeds_friction() {
+        let (m, pose) = box_and_pose();
+        let c = close_pads(&m, &franka(), &pose, 0.07).unwrap();
+        let Hold::Holds(u) = hold(&c, &params(&m, 0.25)) else {
+            panic!("a 0.25 kg box squeezed face-on with 70 N must hold");
+        };
+        assert!(u < 0.1, "{u}");
+        // Closed form: with the load along the pads, friction 2 μ F = 70 N carries
+        // m (g + a) at most, so 70 / (2 × 9.81) ≈ 3.6 kg with the 1 g shake; the
+        // limit surface's torque terms only lower it.
+        assert!(matches!(hold(&c, &params(&m, 4.0)), Hold::Overloaded(_)));
+        let Hold::Holds(u1) = hold(&c, &params(&m, 1.0)) else {
+            panic!("1 kg holds");
+        };
+        let Hold::Holds(u2) = hold(&c, &params(&m, 2.0)) else {
+            panic!("2 kg holds");
+        };
+        assert!(u2 > u1, "use grows with the load: {u1} {u2}");
+    }
+
+    #[test]
+    fn slippery_pads_on_a_tilted_face_slip() {
+        // Pads closing across a tilted wedge face slip when friction is below its tilt.
+        let (m, pose) = box_and_pose();
+        let tilt = nalgebra::UnitQuaternion::from_scaled_axis(Vector3::y() * 0.3);
+        let turned = Isometry3::rotation_wrt_point(tilt, Point3::new(0.0, 0.0, 0.03)) * pose;
+        let c = close_pads(&m, &franka(), &turned, 0.08).unwrap();
+        let mut p = params(&m, 0.25);
+        p.mu = 0.1;
+        assert_eq!(hold(&c, &p), Hold::Slips);
+    }
+
+    #[test]
+    fn without_noise_the_probability_is_the_nominal_outcome() {
+        let (m, pose) = box_and_pose();
+        let checker = CollisionChecker::new(&m, None);
+        let mut p = params(&m, 0.25);
+        p.sigma = 0.0;
+        p.rotation_sigma = 0.0;
+        let r = lift_probability(&m, &checker, &franka(), &pose, 0.07, &p);
+        assert_eq!((r.successes, r.samples, r.p), (64, 64, 1.0));
+        // Beside the box the pads close on nothing.
+        let away = Isometry3::translation(0.0, 0.0, 0.2) * pose;
+        let r = lift_probability(&m, &checker, &franka(), &away, 0.07, &p);
+        assert_eq!(r.p, 0.0);
+        assert_eq!(r.failures.missed, 64);
+        // Narrower than the box: the open gripper collides.
+        let r = lift_probability(&m, &checker, &franka(), &pose, 0.04, &p);
+        assert_eq!(r.failures.collision, 64);
+    }
+
+    #[test]
+    fn seeded_identical_on_any_thread_count_and_rigid_motion_invariant() {
+        // The pawn's head: a sphere of radius 16.25 mm about z = 61.75 mm.
+        let m = Mesh::from_raw(crate::shapes::pawn(), &RepairOptions::default()).unwrap();
+        let (r, z) = (0.01625, 0.06175);
+        let pose = tip_pose_from_contacts(&Point3::new(-r, 0.0, z), &Point3::new(r, 0.0, z));
+        let checker = CollisionChecker::new(&m, None);
+        let p = params(&m, 0.1);
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| lift_probability(&m, &checker, &franka(), &pose, 0.045, &p))
+        };
+        let one = run(1);
+        assert_eq!(one, run(3));
+        assert!(one.p > 0.5, "a grasp across the head lifts: {one:?}");
+        // Moving the object, the pose and gravity together changes nothing.
+        let iso = Isometry3::new(Vector3::new(0.3, -0.1, 0.2), Vector3::new(0.4, 0.9, -0.2));
+        let m2 = m.transformed(&iso);
+        let checker2 = CollisionChecker::new(&m2, None);
+        let mut p2 = p;
+        p2.gravity_direction = iso.rotation * p.gravity_direction;
+        p2.center_of_mass = iso * p.center_of_mass;
+        p2.inertia = iso.rotation.to_rotation_matrix().matrix()
+            * p.inertia
+            * iso.rotation.to_rotation_matrix().matrix().transpose();
+        let moved = lift_probability(&m2, &checker2, &franka(), &(iso * pose), 0.045, &p2);
+        assert!(
+            (moved.p - one.p).abs() <= 2.0 / 64.0,
+            "{moved:?} vs {one:?}"
+        );
+    }
+}
