@@ -7,16 +7,19 @@
 //! | [`MetricArgs`] | `--mu`, `--gamma`, `--num-facets`, `--cone`, `--mass`, `--g`, `--samples`, `--sigma`, `--rotation-sigma`, `--rfc-mode`, `--seed`, `--grip-force-limit` | `score`, `evaluate`, `plan` |
 //! | [`FrameArg`] | `--frame` | `score`, `plan` (`evaluate` has `--eval-frame`, default origin) |
 //! | [`OpeningArg`] | `--opening` | `score`, `evaluate` (a plan computes each grasp's opening) |
+//! | [`LiftArgs`] | `--lift-samples`, `--lift-sigma`, `--lift-rotation-sigma`, `--shake-acceleration`, `--shake-angular-acceleration`, `--soft-radius` | `score`, `plan` |
+//! | [`SupportPlaneArg`] | `--support-plane` | `score`, `plan` |
 //!
 //! `score --gripper` (collision check of given tip poses) and `plan --gripper` (the gripper to
 //! plan for, default sawyer) are each command's own, with their own help and default; both
 //! go through [`load_gripper`].
 
-use graspd_core::gripper::Gripper;
+use graspd_core::gripper::{Gripper, SupportPlaneSpec};
 use graspd_core::mechanics::friction_cone::ConeKind;
 use graspd_core::mesh::{LoadOptions, Mesh, MeshFormat, Units};
+use graspd_core::metrics::LiftParams;
 use graspd_core::metrics::RobustMode;
-use graspd_core::score::{Frame, Metric, ScoreSettings};
+use graspd_core::score::{Frame, LiftSettings, Metric, ScoreSettings};
 use std::path::{Path, PathBuf};
 
 /// Mesh loading options shared by every command that reads a mesh.
@@ -124,6 +127,77 @@ pub struct OpeningArg {
     /// Opening (m) for tip-pose grasps that give none.
     #[arg(long, default_value_t = 0.075)]
     pub opening: f64,
+}
+
+/// Lift probability's parameters ([`LiftSettings`]; SI units), for `score` and `plan`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct LiftArgs {
+    /// Lift probability: perturbed samples.
+    #[arg(long, default_value_t = LiftParams::SAMPLES)]
+    pub lift_samples: usize,
+    /// Lift probability: pose translation noise, standard deviation per axis (m).
+    #[arg(long, default_value_t = LiftParams::SIGMA)]
+    pub lift_sigma: f64,
+    /// Lift probability: pose rotation noise, standard deviation per axis (rad).
+    #[arg(long, default_value_t = LiftParams::ROTATION_SIGMA)]
+    pub lift_rotation_sigma: f64,
+    /// Lift probability: shake acceleration along each gripper axis (m/s^2).
+    #[arg(long, default_value_t = LiftParams::SHAKE_ACCELERATION)]
+    pub shake_acceleration: f64,
+    /// Lift probability: shake angular acceleration about each gripper axis (rad/s^2).
+    #[arg(long, default_value_t = LiftParams::SHAKE_ANGULAR_ACCELERATION)]
+    pub shake_angular_acceleration: f64,
+    /// Lift probability: smallest torsion lever and pad-edge margin of a pad's contact (m).
+    #[arg(long, default_value_t = LiftParams::SOFT_RADIUS)]
+    pub soft_radius: f64,
+}
+
+impl LiftArgs {
+    /// The library's lift settings.
+    pub fn settings(&self) -> LiftSettings {
+        LiftSettings {
+            samples: self.lift_samples,
+            sigma: self.lift_sigma,
+            rotation_sigma: self.lift_rotation_sigma,
+            shake_acceleration: self.shake_acceleration,
+            shake_angular_acceleration: self.shake_angular_acceleration,
+            soft_radius: self.soft_radius,
+        }
+    }
+}
+
+/// The support plane (table) of `score` and `plan`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SupportPlaneArg {
+    /// Support plane the gripper must not enter: "auto" (under the mesh's lowest point along
+    /// gravity), "none" (an object held in free space), or "px,py,pz,nx,ny,nz" (a point, m,
+    /// and the upward normal).
+    #[arg(long, default_value = "auto", value_parser = parse_plane)]
+    pub support_plane: SupportPlaneSpec,
+}
+
+/// `auto`, `none`, or six numbers `px,py,pz,nx,ny,nz`.
+fn parse_plane(s: &str) -> Result<SupportPlaneSpec, String> {
+    match s {
+        "auto" => Ok(SupportPlaneSpec::Auto),
+        "none" => Ok(SupportPlaneSpec::None),
+        _ => {
+            let v: Vec<f64> = s
+                .split(',')
+                .map(|x| x.trim().parse::<f64>().map_err(|e| format!("{x:?}: {e}")))
+                .collect::<Result<_, _>>()?;
+            let [px, py, pz, nx, ny, nz] = v[..] else {
+                return Err(format!(
+                    "takes auto, none or 6 numbers (point, normal), got {}",
+                    v.len()
+                ));
+            };
+            Ok(SupportPlaneSpec::Custom {
+                point: [px, py, pz],
+                normal: [nx, ny, nz],
+            })
+        }
+    }
 }
 
 /// The gripper named by `spec`: a preset name ([`Gripper::PRESETS`]) or the path of a JSON

@@ -1,12 +1,10 @@
 //! `graspd plan --mesh FILE [--gripper ...] [--sampler ...] [--candidates N] [--metric M]
 //! [--top K] [--seed S] [--json] [--export plan.glb]`.
 
-use super::args::{load_gripper, FrameArg, MeshArgs, MetricArgs};
+use super::args::{load_gripper, FrameArg, LiftArgs, MeshArgs, MetricArgs, SupportPlaneArg};
 use super::output::{outln, CliError};
 use super::table::{num, render};
-use graspd_core::planner::{
-    plan, ApproachCone, PlanEvent, PlanPhase, PlanRequest, SamplerKind, SupportPlaneSpec,
-};
+use graspd_core::planner::{plan, ApproachCone, PlanEvent, PlanPhase, PlanRequest, SamplerKind};
 use graspd_core::score::Metric;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -28,16 +26,20 @@ pub struct Args {
     /// Candidates to sample and score.
     #[arg(long, default_value_t = 1000)]
     candidates: usize,
-    /// Metric ranking the candidates.
-    #[arg(long, default_value = "robust_force_closure")]
+    /// Metric ranking the candidates (robust_force_closure is the report's).
+    #[arg(long, default_value = "lift_probability")]
     metric: Metric,
     /// Metrics reported per planned grasp (comma-separated).
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "force_closure,gravity_resistance,ferrari_canny,robust_force_closure"
+        default_value = "force_closure,gravity_resistance,ferrari_canny,robust_force_closure,lift_probability"
     )]
     metrics: Vec<Metric>,
+    /// Also return grasps whose pad contacts fail force closure or the gravity check (each
+    /// flagged with the failed checks).
+    #[arg(long)]
+    include_failing: bool,
     /// Minimum score of the ranking metric (higher is better; gravity resistance negated).
     #[arg(long)]
     min_score: Option<f64>,
@@ -59,11 +61,12 @@ pub struct Args {
     /// Allowed approach directions: "dx,dy,dz,max_angle_rad" (a cone about d).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     approach_cone: Option<Vec<f64>>,
-    /// Support plane: "auto" (under the lowest point), "none", or "px,py,pz,nx,ny,nz".
-    #[arg(long, default_value = "auto")]
-    support_plane: String,
+    #[command(flatten)]
+    support_plane: SupportPlaneArg,
     #[command(flatten)]
     metric_args: MetricArgs,
+    #[command(flatten)]
+    lift: LiftArgs,
     #[command(flatten)]
     frame: FrameArg,
     #[command(flatten)]
@@ -76,38 +79,11 @@ pub struct Args {
     export: Option<PathBuf>,
 }
 
-/// `auto`, `none`, or six numbers `px,py,pz,nx,ny,nz`.
-fn parse_plane(s: &str) -> Result<SupportPlaneSpec, String> {
-    match s {
-        "auto" => Ok(SupportPlaneSpec::Auto),
-        "none" => Ok(SupportPlaneSpec::None),
-        _ => {
-            let v: Vec<f64> = s
-                .split(',')
-                .map(|x| {
-                    x.trim()
-                        .parse::<f64>()
-                        .map_err(|e| format!("--support-plane: {x:?}: {e}"))
-                })
-                .collect::<Result<_, _>>()?;
-            if v.len() != 6 {
-                return Err(format!(
-                    "--support-plane takes auto, none or 6 numbers (point, normal), got {}",
-                    v.len()
-                ));
-            }
-            Ok(SupportPlaneSpec::Custom {
-                point: [v[0], v[1], v[2]],
-                normal: [v[3], v[4], v[5]],
-            })
-        }
-    }
-}
-
 pub fn run(a: Args) -> Result<(), CliError> {
     let mesh = a.mesh_args.load(&a.mesh)?;
     let gripper = load_gripper(&a.gripper)?;
     let mut score = a.metric_args.settings(a.metrics.clone(), a.frame.frame);
+    score.lift = a.lift.settings();
     if let Some(g) = &a.gravity {
         let [x, y, z] = g[..] else {
             return Err(format!("--gravity takes 3 numbers x,y,z, got {}", g.len()).into());
@@ -132,8 +108,9 @@ pub fn run(a: Args) -> Result<(), CliError> {
             direction: [c[0], c[1], c[2]],
             max_angle: c[3],
         }),
-        support_plane: parse_plane(&a.support_plane)?,
+        support_plane: a.support_plane.support_plane.clone(),
         score,
+        include_failing: a.include_failing,
         ..PlanRequest::default()
     };
     let bar = ProgressBar::new(req.candidates as u64);
@@ -186,10 +163,16 @@ pub fn run(a: Args) -> Result<(), CliError> {
                 num(g.metrics.gravity_resistance),
                 num(g.metrics.ferrari_canny),
                 num(g.metrics.robust_force_closure.as_ref().map(|r| r.p)),
+                num(g.metrics.lift_probability.as_ref().map(|r| r.p)),
                 format!(
                     "[{:.4}, {:.4}, {:.4}]",
                     g.position[0], g.position[1], g.position[2]
                 ),
+                g.failed_checks
+                    .iter()
+                    .map(|c| c.name())
+                    .collect::<Vec<_>>()
+                    .join(", "),
             ]
         })
         .collect();
@@ -205,7 +188,9 @@ pub fn run(a: Args) -> Result<(), CliError> {
                 "gravity",
                 "ferrari-canny",
                 "robust fc",
-                "position m"
+                "lift",
+                "position m",
+                "fails"
             ],
             &rows
         )

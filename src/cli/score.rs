@@ -1,13 +1,16 @@
 //! `graspd score --mesh FILE --grasps GRASPS.json [--metrics ...] [...] [--json]`.
 
-use super::args::{load_gripper, FrameArg, MeshArgs, MetricArgs, OpeningArg};
+use super::args::{
+    load_gripper, FrameArg, LiftArgs, MeshArgs, MetricArgs, OpeningArg, SupportPlaneArg,
+};
 use super::output::{outln, CliError};
 use super::read_json;
 use super::table::{num, render};
+use graspd::service::{ErrorKind, ItemError};
 use graspd_core::grasp::GraspSpec;
 use graspd_core::score::{score_spec, GraspScore, Metric, ScoreSettings};
 use rayon::prelude::*;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
 /// Arguments of `score`.
@@ -33,10 +36,23 @@ pub struct Args {
     #[arg(long)]
     gripper: Option<String>,
     #[command(flatten)]
+    support_plane: SupportPlaneArg,
+    #[command(flatten)]
+    lift: LiftArgs,
+    #[command(flatten)]
     mesh_args: MeshArgs,
     /// Print JSON.
     #[arg(long)]
     json: bool,
+}
+
+/// One grasp's outcome in `score --json`'s `results`: its scores, or (as the service's
+/// per-item errors) `{"index": i, "error": {"kind", "field", "message"}}`.
+#[derive(Debug, Serialize)]
+#[serde(untagged)]
+enum Outcome {
+    Scored(Box<GraspScore>),
+    Failed { index: usize, error: ItemError },
 }
 
 /// A grasp of a grasps file: the spec plus an optional mesh path.
@@ -75,6 +91,8 @@ pub fn run(a: Args) -> Result<(), CliError> {
     let settings = ScoreSettings {
         default_opening: a.opening.opening,
         gripper: a.gripper.as_deref().map(load_gripper).transpose()?,
+        support_plane: a.support_plane.support_plane.clone(),
+        lift: a.lift.settings(),
         ..a.metric_args.settings(metrics, a.frame.frame)
     };
     settings.validate().map_err(|e| e.to_string())?;
@@ -85,43 +103,82 @@ pub fn run(a: Args) -> Result<(), CliError> {
         .unwrap_or_default();
     let mut meshes: std::collections::HashMap<PathBuf, graspd_core::mesh::Mesh> =
         Default::default();
-    let mut results: Vec<GraspScore> = Vec::new();
-    let mut paths = Vec::new();
-    for (i, g) in file.grasps.iter().enumerate() {
+    // Each grasp's mesh path; a grasp that names none (without --mesh) is its own error.
+    let mut paths: Vec<Option<PathBuf>> = Vec::new();
+    for g in &file.grasps {
         let path = match (&a.mesh, &g.mesh) {
             (Some(m), _) => m.clone(),
             (None, Some(m)) => base.join(m),
             (None, None) => {
-                return Err(format!("grasp {i} names no mesh and --mesh is not given").into())
+                paths.push(None);
+                continue;
             }
         };
         if !meshes.contains_key(&path) {
             let m = a.mesh_args.load(&path)?;
             meshes.insert(path.clone(), m);
         }
-        paths.push(path);
+        paths.push(Some(path));
     }
-    let scored: Vec<Result<GraspScore, String>> = file
+    // Every grasp is scored or has its error (as the service's score stream does); the
+    // exit code says whether any failed.
+    let outcomes: Vec<Outcome> = file
         .grasps
         .par_iter()
         .enumerate()
         .map(|(i, g)| {
+            let Some(path) = &paths[i] else {
+                let e = "the grasp names no mesh and --mesh is not given";
+                return Outcome::Failed {
+                    index: i,
+                    error: ItemError::grasp(i, ErrorKind::InvalidArgument, e),
+                };
+            };
             let mut s = settings.clone();
             s.seed = settings.seed.wrapping_add(i as u64);
-            score_spec(&meshes[&paths[i]], &g.spec, i, &s).map_err(|e| format!("grasp {i}: {e}"))
+            match score_spec(&meshes[path], &g.spec, i, &s) {
+                Ok(r) => Outcome::Scored(Box::new(r)),
+                Err(e) => Outcome::Failed {
+                    index: i,
+                    error: ItemError::grasp(i, ErrorKind::InvalidArgument, e.to_string()),
+                },
+            }
         })
         .collect();
-    for r in scored {
-        results.push(r?);
-    }
+    let failed: Vec<(usize, &str)> = outcomes
+        .iter()
+        .filter_map(|o| match o {
+            Outcome::Failed { index, error } => Some((*index, error.message.as_str())),
+            Outcome::Scored(_) => None,
+        })
+        .collect();
+    let verdict = || -> Result<(), CliError> {
+        if failed.is_empty() {
+            return Ok(());
+        }
+        let (i, first) = failed[0];
+        Err(format!(
+            "{} of {} grasps could not be scored (the first, grasp {i}: {first})",
+            failed.len(),
+            outcomes.len()
+        )
+        .into())
+    };
     if a.json {
-        let out = serde_json::json!({ "results": results, "settings": settings });
+        let out = serde_json::json!({ "results": outcomes, "settings": settings });
         outln!(
             "{}",
             serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?
         )?;
-        return Ok(());
+        return verdict();
     }
+    let results: Vec<&GraspScore> = outcomes
+        .iter()
+        .filter_map(|o| match o {
+            Outcome::Scored(r) => Some(&**r),
+            Outcome::Failed { .. } => None,
+        })
+        .collect();
     let rows: Vec<Vec<String>> = results
         .iter()
         .map(|r| {
@@ -132,6 +189,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
                 num(r.ferrari_canny),
                 num(r.ferrari_canny_exact),
                 num(r.robust_force_closure.as_ref().map(|x| x.p)),
+                num(r.lift_probability.as_ref().map(|x| x.p)),
                 r.robust_force_closure
                     .as_ref()
                     .map(|x| format!("[{:.3}, {:.3}]", x.ci95[0], x.ci95[1]))
@@ -160,11 +218,15 @@ pub fn run(a: Args) -> Result<(), CliError> {
                 "fc exact",
                 "robust fc",
                 "95% ci",
+                "lift",
                 "gripper pose",
             ],
             &rows
         )
     )?;
+    for (i, message) in &failed {
+        outln!("grasp {i}: error: {message}")?;
+    }
     for r in &results {
         if let Some(d) = &r.force_closure_detail {
             for f in &d.failures {
@@ -175,5 +237,5 @@ pub fn run(a: Args) -> Result<(), CliError> {
             outln!("grasp {}: warning: {w}", r.index)?;
         }
     }
-    Ok(())
+    verdict()
 }

@@ -81,20 +81,16 @@ impl Service {
                     Ok(Err(e)) => ScoreItem {
                         index,
                         score: None,
-                        error: Some(ItemError {
-                            kind: ErrorKind::InvalidArgument,
-                            field: format!("grasps[{index}]"),
-                            message: e.to_string(),
-                        }),
+                        error: Some(ItemError::grasp(
+                            index,
+                            ErrorKind::InvalidArgument,
+                            e.to_string(),
+                        )),
                     },
                     Err(e) => ScoreItem {
                         index,
                         score: None,
-                        error: Some(ItemError {
-                            kind: e.kind(),
-                            field: format!("grasps[{index}]"),
-                            message: e.to_string(),
-                        }),
+                        error: Some(ItemError::grasp(index, e.kind(), e.to_string())),
                     },
                 };
                 if tx.send(Ok(item)).await.is_err() {

@@ -242,6 +242,17 @@ pub struct ItemError {
     pub message: String,
 }
 
+impl ItemError {
+    /// The failure of grasp `index` of a batch (its field is `grasps[index]`).
+    pub fn grasp(index: usize, kind: super::ErrorKind, message: impl Into<String>) -> Self {
+        Self {
+            kind,
+            field: format!("grasps[{index}]"),
+            message: message.into(),
+        }
+    }
+}
+
 /// A plan request on a stored mesh: the planner's own [`graspd_core::planner::PlanRequest`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanCall {

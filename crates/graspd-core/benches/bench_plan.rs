@@ -266,7 +266,7 @@ fn candidate_diagnostic(
                 snap: true,
                 seed: req.seed.wrapping_add(i as u64),
             };
-            robust_force_closure(mesh, &g, req.score.mu, &p).p
+            robust_force_closure(mesh, &g, &req.gripper, req.score.mu, &p).p
         })
         .collect();
     let mut order: Vec<usize> = (0..cands.len()).collect();
@@ -361,7 +361,7 @@ fn baseline_grasp_check(
         sigma: req.score.sigma,
         ..RobustParams::default()
     };
-    let rfc = robust_force_closure(mesh, &g, req.score.mu, &rp);
+    let rfc = robust_force_closure(mesh, &g, &req.gripper, req.score.mu, &rp);
     let found = search_approach(checker, &req.gripper, &c, ap);
     let pose: Option<[[f64; 4]; 4]> = serde_json::from_value(b["pose"].clone()).ok();
     let pose_check = pose.and_then(|m| pose_from_matrix(&m).ok()).map(|pose| {
@@ -572,7 +572,7 @@ fn main() {
         {
             let spec: GraspSpec = serde_json::from_value(item.clone()).expect("grasp spec");
             let g = spec
-                .resolve(&mesh, 0.075)
+                .resolve(&mesh, 0.075, &req.gripper)
                 .expect("reference grasp resolves");
             ref_pairs.push((
                 format!("{object} g{}", item["index"].as_u64().unwrap_or(0)),

@@ -119,6 +119,7 @@ fn main() {
         meshes.insert(name, mesh);
     }
 
+    let sawyer = graspd_core::gripper::Gripper::preset("sawyer").expect("sawyer preset");
     let mut out_grasps = Vec::new();
     for (i, item) in items.iter().enumerate() {
         let name = Path::new(item["mesh"].as_str().unwrap())
@@ -128,7 +129,7 @@ fn main() {
             .into_owned();
         let mesh = &meshes[&name];
         let spec: GraspSpec = serde_json::from_value(item.clone()).expect("grasp spec");
-        let grasp: Grasp = spec.resolve(mesh, 0.075).expect("grasp resolves");
+        let grasp: Grasp = spec.resolve(mesh, 0.075, &sawyer).expect("grasp resolves");
         let contacts: [Contact; 2] = grasp.contacts;
         let object = item["object"].as_str().unwrap_or(&name).to_string();
         let index = item["index"].as_u64().unwrap_or(i as u64);
@@ -143,8 +144,8 @@ fn main() {
             mode,
             ..RobustParams::default()
         };
-        let rfc_c = robust_force_closure(mesh, &grasp, cone.mu, &rp(RobustMode::Contacts));
-        let rfc_p = robust_force_closure(mesh, &grasp, cone.mu, &rp(RobustMode::Pose));
+        let rfc_c = robust_force_closure(mesh, &grasp, &sawyer, cone.mu, &rp(RobustMode::Contacts));
+        let rfc_p = robust_force_closure(mesh, &grasp, &sawyer, cone.mu, &rp(RobustMode::Pose));
         let lt = line_test(&contacts, cone.mu);
 
         let mut t = Map::new();
@@ -173,11 +174,15 @@ fn main() {
         );
         t.insert(
             "robust_force_closure".into(),
-            timer.time(|| robust_force_closure(mesh, &grasp, cone.mu, &rp(RobustMode::Contacts))),
+            timer.time(|| {
+                robust_force_closure(mesh, &grasp, &sawyer, cone.mu, &rp(RobustMode::Contacts))
+            }),
         );
         t.insert(
             "robust_force_closure_pose".into(),
-            timer.time(|| robust_force_closure(mesh, &grasp, cone.mu, &rp(RobustMode::Pose))),
+            timer.time(|| {
+                robust_force_closure(mesh, &grasp, &sawyer, cone.mu, &rp(RobustMode::Pose))
+            }),
         );
         t.insert(
             "force_closure".into(),
@@ -193,13 +198,19 @@ fn main() {
                 t1.insert(
                     "robust_force_closure".into(),
                     timer.time(|| {
-                        robust_force_closure(mesh, &grasp, cone.mu, &rp(RobustMode::Contacts))
+                        robust_force_closure(
+                            mesh,
+                            &grasp,
+                            &sawyer,
+                            cone.mu,
+                            &rp(RobustMode::Contacts),
+                        )
                     }),
                 );
                 t1.insert(
                     "robust_force_closure_pose".into(),
                     timer.time(|| {
-                        robust_force_closure(mesh, &grasp, cone.mu, &rp(RobustMode::Pose))
+                        robust_force_closure(mesh, &grasp, &sawyer, cone.mu, &rp(RobustMode::Pose))
                     }),
                 );
             });

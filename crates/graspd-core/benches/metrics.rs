@@ -130,7 +130,7 @@ fn reference_cases(which: &[(&str, u64)]) -> Option<Vec<Case>> {
         let mesh = load(&base.join(item["mesh"].as_str().expect("grasp without \"mesh\"")));
         let spec: GraspSpec = serde_json::from_value(item.clone()).expect("grasp spec");
         let grasp = spec
-            .resolve(&mesh, 0.075)
+            .resolve(&mesh, 0.075, &sawyer())
             .expect("reference grasp resolves");
         out.push(Case {
             name: format!("ref_{object}_g{index}"),
@@ -203,6 +203,7 @@ fn bench_case(c: &mut Criterion, case: &Case) {
             robust_force_closure(
                 &case.mesh,
                 black_box(&case.grasp),
+                &sawyer(),
                 cone.mu,
                 &params(RobustMode::Contacts),
             )
@@ -213,6 +214,7 @@ fn bench_case(c: &mut Criterion, case: &Case) {
             robust_force_closure(
                 &case.mesh,
                 black_box(&case.grasp),
+                &sawyer(),
                 cone.mu,
                 &params(RobustMode::Pose),
             )
@@ -260,3 +262,8 @@ fn load_benches(c: &mut Criterion) {
 
 criterion_group!(benches, grasp_benches, load_benches);
 criterion_main!(benches);
+
+/// The Sawyer preset, whose pads close tip poses.
+fn sawyer() -> graspd_core::gripper::Gripper {
+    graspd_core::gripper::Gripper::preset("sawyer").expect("sawyer preset")
+}

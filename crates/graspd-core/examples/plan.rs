@@ -99,10 +99,24 @@ mod tests {
             let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
             assert!((d - g.contact_distance).abs() < 1e-9);
             assert!(gripper.min_opening <= d && d <= gripper.max_opening, "{d}");
-            for k in 0..3 {
-                // The tip frame's origin is the contacts' midpoint, its y axis the closing axis.
-                assert!((g.position[k] - 0.5 * (a[k] + b[k])).abs() < 1e-9);
-                assert!((g.tip_pose[k][1] - (b[k] - a[k]) / d).abs() < 1e-6);
+            // In the tip frame (y the closing axis), contact 0 is on finger 0's side (-y) and
+            // contact 1 on finger 1's, each on its pad: within the finger's width across x and
+            // between the fingertip and the finger's base along z.
+            let local = |p: [f64; 3]| -> [f64; 3] {
+                std::array::from_fn(|j| {
+                    (0..3)
+                        .map(|k| g.tip_pose[k][j] * (p[k] - g.position[k]))
+                        .sum()
+                })
+            };
+            for (c, side) in [(local(a), -1.0), (local(b), 1.0)] {
+                assert!(c[1] * side > 0.0, "{c:?}");
+                assert!(c[0].abs() <= gripper.finger_width / 2.0 + 1e-3, "{c:?}");
+                assert!(c[2] <= gripper.contact_depth + 1e-3, "{c:?}");
+                assert!(
+                    c[2] >= gripper.contact_depth - gripper.finger_length - 1e-3,
+                    "{c:?}"
+                );
             }
             let line = text
                 .lines()

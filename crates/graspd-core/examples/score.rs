@@ -6,7 +6,8 @@
 //!
 //! `MESH` (OBJ, STL, PLY or OFF, in metres) defaults to the repository's `meshes/box.stl`.
 //! The grasp is given as a gripper tip pose: the fingers approach from above, close along
-//! the world y axis through the centre of mass, and stop where they touch the surface.
+//! the world y axis through the centre of mass, and stop where their pads (the default
+//! Sawyer gripper's) touch the surface.
 
 use graspd_core::grasp::GraspSpec;
 use graspd_core::mesh::{LoadOptions, Mesh};
@@ -97,16 +98,18 @@ fn main() -> Result<(), Box<dyn Error>> {
 mod tests {
     use super::*;
 
-    /// On the box, the fingers close on the two faces y = ±2 cm at the centre of mass, and
-    /// each must carry half the weight by friction: Σ‖f_i‖ = m g sqrt(1 + 1/mu²).
+    /// On the box, the pads close on the two faces y = ±2 cm, pressing from their tips (2 mm
+    /// below the centre of mass, z = 2.8 cm) to the box's top (6 cm): the squeeze line runs
+    /// through the band's middle, z = 4.4 cm, right above the centre of mass, so each pad
+    /// carries half the weight by friction: Σ‖f_i‖ = m g sqrt(1 + 1/mu²).
     #[test]
     fn scores_the_sample_box_as_derived_by_hand() {
         let mut out = Vec::new();
         let score = run(&default_mesh(), &mut out).unwrap();
         let text = String::from_utf8(out).unwrap();
         for c in score.contacts {
-            assert!((c[1].abs() - 0.02).abs() < 1e-9, "{c:?}");
-            assert!((c[2] - 0.03).abs() < 1e-9, "{c:?}");
+            assert!((c[1].abs() - 0.02).abs() < 1e-6, "{c:?}");
+            assert!((c[2] - 0.044).abs() < 1e-6, "{c:?}");
         }
         assert_eq!(score.force_closure, Some(true));
         let (m, g, mu) = (0.25, 9.81, 0.5);

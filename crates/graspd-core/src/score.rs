@@ -511,7 +511,10 @@ pub struct GraspScore {
 /// # Example
 ///
 /// A top-down grasp of a 5 x 4 x 6 cm box given as a tip pose: the fingers open 5 cm apart
-/// along y, centred 3 cm up, and close until they touch the faces y = ±2 cm.
+/// along y, centred 3 cm up, and close until their pads touch the faces y = ±2 cm. The
+/// Sawyer's pads (the default gripper) reach 2 mm below the tip, so each presses on its face
+/// from z = 2.8 cm to the box's top at 6 cm, and the squeeze line runs through the middle of
+/// that band, z = 4.4 cm.
 ///
 /// ```
 /// use graspd_core::grasp::{GraspSpec, NormalsFrom};
@@ -541,10 +544,11 @@ pub struct GraspScore {
 /// assert_eq!(score.index, 7);
 /// assert_eq!(score.normals_from, NormalsFrom::ClosingFingers);
 /// for c in score.contacts {
-///     assert!((c[1].abs() - 0.02).abs() < 1e-9 && (c[2] - 0.03).abs() < 1e-9);
+///     assert!((c[1].abs() - 0.02).abs() < 1e-9 && (c[2] - 0.044).abs() < 1e-9);
 /// }
 /// assert_eq!(score.force_closure, Some(true));
-/// // Each finger carries half the weight m g by friction: its normal force is m g / (2 mu),
+/// // Gravity at the centre of mass (z = 3 cm) acts on the vertical through the squeeze line's
+/// // midpoint: each finger carries half the weight m g by friction, its normal force m g / (2 mu),
 /// // and the least total contact force Σ‖f_i‖ is m g sqrt(1 + 1/mu²) (0.25 kg, 9.81 m/s²).
 /// let expect = 0.25 * 9.81 * (1.0f64 + 1.0 / 0.25).sqrt();
 /// assert!((score.gravity_resistance.unwrap() - expect).abs() < 1e-6 * expect);
@@ -560,8 +564,22 @@ pub fn score_spec(
     Ok(score_grasp(mesh, &grasp, index, s))
 }
 
-/// Computes `s.metrics` for `grasp` on `mesh` (settings assumed validated).
+/// Computes `s.metrics` for `grasp` on `mesh` (settings assumed validated), with the pads
+/// of [`ScoreSettings::pad_gripper`].
 pub fn score_grasp(mesh: &Mesh, grasp: &Grasp, index: usize, s: &ScoreSettings) -> GraspScore {
+    score_grasp_by(mesh, grasp, index, s, &s.pad_gripper())
+}
+
+/// [`score_grasp`] with `gripper`'s pads closing the perturbed poses of robust force closure
+/// (pose mode) and lift probability (the planner passes its own gripper; the collision
+/// report still runs only when `s.gripper` is given).
+pub fn score_grasp_by(
+    mesh: &Mesh,
+    grasp: &Grasp,
+    index: usize,
+    s: &ScoreSettings,
+    gripper: &Gripper,
+) -> GraspScore {
     let cone = s.friction_cone();
     let com = mesh.mass_properties().center_of_mass;
     let reference = match s.frame {
@@ -646,21 +664,20 @@ pub fn score_grasp(mesh: &Mesh, grasp: &Grasp, index: usize, s: &ScoreSettings) 
                 out.robust_force_closure = Some(robust_force_closure(
                     mesh,
                     grasp,
-                    &s.pad_gripper(),
+                    gripper,
                     s.mu,
                     &s.robust_params(),
                 ));
             }
             Metric::LiftProbability => {
-                let gripper = s.pad_gripper();
                 let checker = CollisionChecker::new(mesh, s.support_plane.resolve(mesh, &up));
                 out.lift_probability = Some(lift_probability(
                     mesh,
                     &checker,
-                    &gripper,
+                    gripper,
                     &grasp.tip_pose,
                     grasp.opening,
-                    &s.lift_params(mesh, &gripper),
+                    &s.lift_params(mesh, gripper),
                 ));
             }
         }

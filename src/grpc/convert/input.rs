@@ -1,9 +1,10 @@
 //! Requests: proto → service (meshes, grippers, score settings, grasps).
 
-use super::{enum_value, fixed, join, points};
+use super::{enum_value, fixed, join, points, required};
 use crate::grpc::proto;
 use crate::service::{ListMeshesRequest, MeshId, ScoreRequest, ServiceError, UploadMeta};
 use graspd_core::grasp::GraspSpec;
+use graspd_core::gripper::SupportPlaneSpec;
 use graspd_core::gripper::{Gripper, GripperChoice, GripperError, GripperPatch};
 use graspd_core::mechanics::contact::ContactModel;
 use graspd_core::mechanics::friction_cone::ConeKind;
@@ -69,6 +70,7 @@ pub fn metric(v: i32, field: &str) -> Result<Option<Metric>, ServiceError> {
         P::FerrariCanny => Some(Metric::FerrariCanny),
         P::FerrariCannyExact => Some(Metric::FerrariCannyExact),
         P::RobustForceClosure => Some(Metric::RobustForceClosure),
+        P::LiftProbability => Some(Metric::LiftProbability),
     })
 }
 
@@ -172,7 +174,44 @@ pub fn score_settings(
     }
     set(&mut s.standoff, p.standoff);
     set(&mut s.approach_d_theta, p.approach_d_theta);
+    if let Some(plane) = p.support_plane {
+        s.support_plane = support_plane(plane, &f("support_plane"))?;
+    }
+    if let Some(l) = p.lift {
+        if let Some(n) = l.samples {
+            s.lift.samples = n as usize;
+        }
+        set(&mut s.lift.sigma, l.sigma);
+        set(&mut s.lift.rotation_sigma, l.rotation_sigma);
+        set(&mut s.lift.shake_acceleration, l.shake_acceleration);
+        set(
+            &mut s.lift.shake_angular_acceleration,
+            l.shake_angular_acceleration,
+        );
+        set(&mut s.lift.soft_radius, l.soft_radius);
+    }
     Ok(s)
+}
+
+/// A support plane; `path` is its JSON path (`support_plane`, `score.support_plane`).
+pub fn support_plane(p: proto::SupportPlane, path: &str) -> Result<SupportPlaneSpec, ServiceError> {
+    use proto::SupportPlaneKind as K;
+    let f = |name: &str| join(path, name);
+    let kind = enum_value::<K>(p.kind, &f("kind"))?;
+    if kind != K::Custom && !(p.point.is_empty() && p.normal.is_empty()) {
+        return Err(ServiceError::invalid(
+            path,
+            "a point and a normal are given only with kind SUPPORT_PLANE_KIND_CUSTOM",
+        ));
+    }
+    Ok(match kind {
+        K::Unspecified | K::Auto => SupportPlaneSpec::Auto,
+        K::None => SupportPlaneSpec::None,
+        K::Custom => SupportPlaneSpec::Custom {
+            point: required::<3>(&p.point, || f("point"), "x, y, z in m")?,
+            normal: required::<3>(&p.normal, || f("normal"), "x, y, z")?,
+        },
+    })
 }
 
 /// A grasp; `path` is its JSON path (`grasps[3]`). Only shapes are checked here (lengths);

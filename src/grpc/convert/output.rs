@@ -7,7 +7,8 @@ use graspd_core::grasp::NormalsFrom;
 use graspd_core::gripper::{Collision, Gripper, Obstacle, Part};
 use graspd_core::mesh::MeshReport;
 use graspd_core::metrics::{
-    ClosureFailure, ExactFerrariCanny, GravityResistance, RobustForceClosure, RobustMode,
+    ClosureFailure, ExactFerrariCanny, GravityResistance, LiftProbability, RobustForceClosure,
+    RobustMode,
 };
 use graspd_core::planner::{EmptyReason, PlanPhase, PlanStats, PlannedGrasp};
 use graspd_core::score::{ClosureOut, GraspScore};
@@ -169,6 +170,21 @@ fn robust(r: RobustForceClosure) -> proto::RobustForceClosure {
     }
 }
 
+fn lift(l: LiftProbability) -> proto::LiftProbability {
+    proto::LiftProbability {
+        p: l.p,
+        ci95: l.ci95.to_vec(),
+        successes: l.successes as u64,
+        samples: l.samples as u64,
+        failures: Some(proto::LiftFailures {
+            collision: l.failures.collision as u64,
+            missed: l.failures.missed as u64,
+            slip: l.failures.slip as u64,
+            load: l.failures.load as u64,
+        }),
+    }
+}
+
 fn collision(c: Collision) -> proto::Collision {
     let part = match c.part {
         Part::Finger0 => "finger0",
@@ -202,6 +218,7 @@ pub fn grasp_score(s: GraspScore) -> proto::GraspScore {
         ferrari_canny_exact: s.ferrari_canny_exact,
         ferrari_canny_exact_detail: s.ferrari_canny_exact_detail.map(exact),
         robust_force_closure: s.robust_force_closure.map(robust),
+        lift_probability: s.lift_probability.map(lift),
         collision: s.collision.map(|c| proto::PoseCheck {
             collides: c.collides,
             collision: c.collision.map(collision),
@@ -253,6 +270,7 @@ fn empty_reason(r: Option<EmptyReason>) -> proto::EmptyReason {
         Some(EmptyReason::NoCandidatesInReach) => proto::EmptyReason::NoCandidatesInReach,
         Some(EmptyReason::NoneInForceClosure) => proto::EmptyReason::NoneInForceClosure,
         Some(EmptyReason::AllApproachesCollide) => proto::EmptyReason::AllApproachesCollide,
+        Some(EmptyReason::PadChecksFail) => proto::EmptyReason::PadChecksFail,
         Some(EmptyReason::Cancelled) => proto::EmptyReason::Cancelled,
     }
 }
@@ -275,6 +293,11 @@ pub fn planned_grasp(g: PlannedGrasp) -> proto::PlannedGrasp {
         clearance_margin: g.clearance_margin,
         valid_fraction: g.valid_fraction,
         metrics: Some(grasp_score(g.metrics)),
+        failed_checks: g
+            .failed_checks
+            .iter()
+            .map(|c| c.name().to_string())
+            .collect(),
     }
 }
 
@@ -295,6 +318,8 @@ fn stats(s: PlanStats) -> proto::PlanStats {
         score_s: s.score_s,
         approach_s: s.approach_s,
         total_s: s.total_s,
+        pads_missed: s.pads_missed as u64,
+        failed_checks: s.failed_checks as u64,
     }
 }
 

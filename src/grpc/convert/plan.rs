@@ -1,11 +1,11 @@
 //! `PlanGrasps` requests: proto → the planner's own [`PlanRequest`].
 
-use super::input::{gripper, metric, score_settings};
+use super::input::{gripper, metric, score_settings, support_plane};
 use super::{enum_value, required};
 use crate::grpc::proto;
 use crate::service::{PlanCall, ServiceError};
 use graspd_core::gripper::approach::ApproachCone;
-use graspd_core::planner::{PlanRequest, SamplerKind, SupportPlaneSpec};
+use graspd_core::planner::{PlanRequest, SamplerKind};
 
 fn sampler(v: i32) -> Result<Option<SamplerKind>, ServiceError> {
     use proto::SamplerKind as P;
@@ -13,25 +13,6 @@ fn sampler(v: i32) -> Result<Option<SamplerKind>, ServiceError> {
         P::Unspecified => None,
         P::Antipodal => Some(SamplerKind::Antipodal),
         P::UniformPairs => Some(SamplerKind::UniformPairs),
-    })
-}
-
-fn support_plane(p: proto::SupportPlane) -> Result<SupportPlaneSpec, ServiceError> {
-    use proto::SupportPlaneKind as K;
-    let kind = enum_value::<K>(p.kind, "support_plane.kind")?;
-    if kind != K::Custom && !(p.point.is_empty() && p.normal.is_empty()) {
-        return Err(ServiceError::invalid(
-            "support_plane",
-            "a point and a normal are given only with kind SUPPORT_PLANE_KIND_CUSTOM",
-        ));
-    }
-    Ok(match kind {
-        K::Unspecified | K::Auto => SupportPlaneSpec::Auto,
-        K::None => SupportPlaneSpec::None,
-        K::Custom => SupportPlaneSpec::Custom {
-            point: required::<3>(&p.point, || "support_plane.point".into(), "x, y, z in m")?,
-            normal: required::<3>(&p.normal, || "support_plane.normal".into(), "x, y, z")?,
-        },
     })
 }
 
@@ -65,11 +46,12 @@ pub fn plan_call(r: proto::PlanGraspsRequest) -> Result<PlanCall, ServiceError> 
         });
     }
     if let Some(p) = r.support_plane {
-        q.support_plane = support_plane(p)?;
+        q.support_plane = support_plane(p, "support_plane")?;
     }
     q.nms_distance = r.nms_distance.unwrap_or(q.nms_distance);
     q.nms_angle = r.nms_angle.unwrap_or(q.nms_angle);
     q.score = score_settings(r.score, q.score, "score")?;
+    q.include_failing = r.include_failing;
     Ok(PlanCall {
         mesh_id: super::input::mesh_id(&r.mesh_id)?,
         request: q,

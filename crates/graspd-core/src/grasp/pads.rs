@@ -79,9 +79,10 @@ impl ContactPatch {
 /// Where one pad touches the object.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PadContact {
-    /// The contact the mechanics use: the squeeze line's point on the pad, with the pad's
-    /// normal reversed (the object's outward normal) when face-on, or the surface's contact
-    /// normal at the touch when on an edge.
+    /// The contact the mechanics use: face-on, where the squeeze line meets the surface
+    /// (from its point on the pad face along the closing axis), with the pad's normal
+    /// reversed (the object's outward normal); on an edge, the touch with the surface's
+    /// contact normal there.
     pub contact: Contact,
     /// The first point of the surface the sweeping finger touched (m).
     pub touch: Point3<f64>,
@@ -229,10 +230,21 @@ pub fn close_pads(
         let clamp = |r: &[f64; 4], (x, z): (f64, f64)| (x.clamp(r[0], r[1]), z.clamp(r[2], r[3]));
         [clamp(&a, centre(&b)), clamp(&b, centre(&a))]
     };
+    // A face-on pad presses where the squeeze line meets the surface: from the line's point
+    // on the pad face, along the closing axis toward the object (a compliant pad tilted by
+    // up to the face-on angle bears there); the first touch when the line meets nothing
+    // within the reach of that tilt.
+    let reach = PATCH_TOLERANCE
+        + boxes[0].half_extents.x.max(boxes[0].half_extents.z) * FACE_ON_ANGLE.tan();
     for (pad, (x, z)) in pads.iter_mut().zip(at) {
         if pad.patch.face_on {
             let dir = pad.contact.normal;
-            pad.contact = Contact::new(tip_pose * Point3::new(x, pad.face_y, z), dir);
+            let inward = tip_pose.rotation * Vector3::new(0.0, -pad.face_y.signum(), 0.0);
+            let start = tip_pose * Point3::new(x, pad.face_y, z) - inward * PATCH_TOLERANCE;
+            let point = mesh
+                .cast_ray(&start, &inward, PATCH_TOLERANCE + reach)
+                .map_or(pad.touch, |hit| hit.point);
+            pad.contact = Contact::new(point, dir);
         }
     }
     let b = &boxes[0];
@@ -359,8 +371,7 @@ pub fn close_and_settle(
         first
     };
     let cos_half = mu.atan().cos();
-    let stable = closure.squeeze_holds(cos_half)
-        && (std::env::var("RIMOK").is_ok() || closure.pads.iter().all(|p| p.patch.face_on));
+    let stable = closure.squeeze_holds(cos_half) && closure.pads.iter().all(|p| p.patch.face_on);
     Ok(Settled {
         closure,
         turned,
@@ -825,9 +836,10 @@ mod tests {
             assert!(pad.patch.face_on, "finger {f}: {pad:?}");
             assert!((pad.travel - (0.04 - corner)).abs() < 1e-7, "{pad:?}");
             assert!((pad.touch.x - s * corner).abs() < 1e-7, "{pad:?}");
-            // The contact is the centre of the band within the tolerance of the pad face.
+            // The contact is where the squeeze line through the centre of the band within the
+            // tolerance of the pad face meets the turned face: at most that far behind it.
             assert!(
-                (pad.contact.point.x - s * corner).abs() < PATCH_TOLERANCE,
+                (pad.contact.point.x - s * corner).abs() <= PATCH_TOLERANCE + 1e-9,
                 "{pad:?}"
             );
             assert!((pad.contact.normal - Vector3::new(s, 0.0, 0.0)).norm() < 1e-6);

@@ -200,19 +200,39 @@ pub fn search_approach(
     contacts: &[Contact; 2],
     p: &ApproachParams,
 ) -> Option<(Approach, Isometry3<f64>, f64)> {
+    search_approach_preferring(checker, gripper, contacts, p, None)
+}
+
+/// [`search_approach`], except that when the ring angle `prefer` (rad) is collision-free the
+/// approach is that angle itself, with the clearance of the free run holding it (the
+/// planner prefers the pose its ranking metric judged the candidate at).
+pub fn search_approach_preferring(
+    checker: &CollisionChecker,
+    gripper: &Gripper,
+    contacts: &[Contact; 2],
+    p: &ApproachParams,
+    prefer: Option<f64>,
+) -> Option<(Approach, Isometry3<f64>, f64)> {
     let distance = (contacts[1].point - contacts[0].point).norm();
     let opening = gripper.pregrasp_opening(distance)?;
     let ring = Ring::new(contacts, &p.up);
     let boxes = gripper.boxes(opening, p.standoff);
     let (valid, checked) = ring_validity(&ring, checker, &boxes, p);
-    let (start, len) = longest_run(&valid)?;
     let n = valid.len();
     let step = std::f64::consts::TAU / n as f64;
-    let centre = (start + len / 2) % n;
-    let theta = centre as f64 * step;
+    let preferred = prefer
+        .map(|t| (t.rem_euclid(std::f64::consts::TAU) / step).round() as usize % n)
+        .filter(|&i| valid[i]);
+    let (theta, run) = match preferred {
+        Some(i) => (i as f64 * step, run_containing(&valid, i)),
+        None => {
+            let (start, len) = longest_run(&valid)?;
+            (((start + len / 2) % n) as f64 * step, len)
+        }
+    };
     let approach = Approach {
         theta,
-        clearance: len as f64 * step,
+        clearance: run as f64 * step,
         checked,
         valid_fraction: if checked == 0 {
             0.0

@@ -158,13 +158,11 @@ pub fn hold(closure: &PadClosure, p: &LiftParams) -> Hold {
     let u = line / d;
     let cos_half = p.mu.atan().cos();
     // Each pad must press with its face, its soft contact disc on the pad.
-    let on_pads = closure.pads.iter().zip(closure.margins()).all(|(pad, m)| {
-        if std::env::var("RIMOK").is_ok() {
-            !pad.patch.face_on || m >= p.soft_radius
-        } else {
-            pad.patch.face_on && m >= p.soft_radius
-        }
-    });
+    let on_pads = closure
+        .pads
+        .iter()
+        .zip(closure.margins())
+        .all(|(pad, m)| pad.patch.face_on && m >= p.soft_radius);
     if !on_pads || !closure.squeeze_holds(cos_half) {
         return Hold::Slips;
     }
@@ -262,7 +260,7 @@ pub fn hold(closure: &PadClosure, p: &LiftParams) -> Hold {
 const SALT: u64 = 0x1F7;
 
 /// Largest turn of the object while the squeeze settles it (rad, about 35°).
-const MAX_TURN: f64 = 0.6;
+pub const MAX_TURN: f64 = 0.6;
 
 fn normal3(rng: &mut impl Rng, s: f64) -> Vector3<f64> {
     Vector3::new(

@@ -9,21 +9,24 @@ mod adaptive;
 mod request;
 pub mod sampler;
 
-pub use crate::gripper::approach::{search_approach, Approach, ApproachCone, ApproachParams, Ring};
+pub use crate::gripper::approach::{
+    search_approach, search_approach_preferring, Approach, ApproachCone, ApproachParams, Ring,
+};
+pub use crate::gripper::SupportPlaneSpec;
 pub use request::{
-    EmptyReason, PlanError, PlanEvent, PlanPhase, PlanRequest, PlanResult, PlanStats, PlannedGrasp,
-    MAX_CANDIDATES, MIN_D_THETA,
+    EmptyReason, PlanCheck, PlanError, PlanEvent, PlanPhase, PlanRequest, PlanResult, PlanStats,
+    PlannedGrasp, MAX_CANDIDATES, MIN_D_THETA,
 };
 pub use sampler::{
     sample_candidates, sample_candidates_with_progress, SampleStats, SamplerKind, SamplerParams,
 };
 
-use crate::grasp::{Grasp, NormalsFrom};
+use crate::grasp::{close_and_settle, close_pads, Grasp, NormalsFrom};
 use crate::gripper::CollisionChecker;
 use crate::mechanics::contact::Contact;
 use crate::mesh::Mesh;
-use crate::metrics::RobustParams;
-use crate::score::{score_grasp, Metric, ScoreSettings};
+use crate::metrics::{hold, Hold, LiftParams};
+use crate::score::{score_grasp_by, Metric, ScoreSettings};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -47,11 +50,13 @@ pub fn oriented_score(score: &crate::score::GraspScore, metric: Metric) -> f64 {
 }
 
 /// A candidate as a grasp: pose from the contacts, pre-grasp opening of the gripper.
-fn contact_grasp(c: &[Contact; 2], gripper: &crate::gripper::Gripper) -> Grasp {
+fn contact_grasp(c: &[Contact; 2], gripper: &crate::gripper::Gripper, up: &Vector3<f64>) -> Grasp {
     let d = (c[1].point - c[0].point).norm();
     Grasp {
         contacts: *c,
-        tip_pose: crate::grasp::tip_pose_from_contacts(&c[0].point, &c[1].point),
+        // The pose of the most downward approach (ring angle 0): where lift probability and
+        // robust force closure's pose mode judge a candidate before its approach search.
+        tip_pose: Ring::new(c, up).pose(0.0),
         opening: gripper.pregrasp_opening(d).unwrap_or(d),
         normals_from: NormalsFrom::Mesh,
         warnings: Vec::new(),
@@ -149,10 +154,15 @@ impl Planning<'_> {
         cands
     }
 
-    /// Phase 2: scores every candidate grasp with the primary metric, adaptively for robust
-    /// force closure (when the request allows it), with every sample otherwise.
+    /// Phase 2: scores every candidate grasp with the primary metric, adaptively for the
+    /// probability metrics (lift probability, robust force closure) when the request allows
+    /// it, with every sample otherwise.
     fn score(&self, grasps: &[Grasp], stats: &mut PlanStats) -> Scores {
-        if self.req.metric == Metric::RobustForceClosure && self.req.adaptive {
+        let probability = matches!(
+            self.req.metric,
+            Metric::RobustForceClosure | Metric::LiftProbability
+        );
+        if probability && self.req.adaptive {
             self.score_adaptive(grasps, stats)
         } else {
             Scores {
@@ -162,41 +172,78 @@ impl Planning<'_> {
         }
     }
 
-    /// Robust force closure by adaptive Monte Carlo (the `4 * top` best, at least 16, get
-    /// every sample; see [`adaptive::adaptive_scores`]); counts the samples in
+    /// The sample count of the primary probability metric.
+    fn samples(&self) -> usize {
+        match self.req.metric {
+            Metric::LiftProbability => self.req.score.lift.samples,
+            _ => self.req.score.samples,
+        }
+    }
+
+    /// The score settings of candidate `i` (seed `seed + i`), with the plan's support plane.
+    fn settings(&self, i: usize) -> ScoreSettings {
+        let mut s = self.req.score.clone();
+        s.seed = self.req.seed.wrapping_add(i as u64);
+        s.support_plane = self.req.support_plane.clone();
+        s
+    }
+
+    /// Candidate `i`'s successes in `chunks` of the primary probability metric's samples
+    /// (each chunk its own seeded stream, as in the full-sample metric).
+    fn successes(
+        &self,
+        checker: &CollisionChecker,
+        grasp: &Grasp,
+        i: usize,
+        chunks: std::ops::Range<usize>,
+    ) -> usize {
+        let (req, mesh) = (self.req, self.mesh);
+        let s = self.settings(i);
+        match req.metric {
+            Metric::LiftProbability => crate::metrics::lift_successes(
+                mesh,
+                checker,
+                &req.gripper,
+                &grasp.tip_pose,
+                grasp.opening,
+                &s.lift_params(mesh, &req.gripper),
+                chunks,
+            ),
+            _ => crate::metrics::robust_successes(
+                mesh,
+                grasp,
+                &req.gripper,
+                s.mu,
+                &s.robust_params(),
+                chunks,
+            ),
+        }
+    }
+
+    /// The primary probability metric by adaptive Monte Carlo (the `4 * top` best, at least
+    /// 16, get every sample; see [`adaptive::adaptive_scores`]); counts the samples in
     /// `stats.samples_used`.
     fn score_adaptive(&self, grasps: &[Grasp], stats: &mut PlanStats) -> Scores {
         let req = self.req;
         let total = grasps.len();
-        let p = RobustParams {
-            seed: req.seed,
-            ..req.score.robust_params()
-        };
+        let samples = self.samples();
         let keep = (4 * req.top).max(16);
-        let progress = |samples: usize| {
-            self.progress(PlanPhase::Scored, samples, total * req.score.samples);
+        let progress = |drawn: usize| {
+            self.progress(
+                PlanPhase::Scored,
+                drawn.min(total * samples),
+                total * samples,
+            );
         };
-        let gripper = &req.gripper;
-        // Candidate i's seed is the base seed offset by i, as in the full-sample path.
+        let checker = self.checker();
         let successes = |i: usize, chunks: std::ops::Range<usize>| {
-            let p = RobustParams {
-                seed: p.seed.wrapping_add(i as u64),
-                ..p
-            };
-            crate::metrics::robust_successes(self.mesh, &grasps[i], gripper, req.score.mu, &p, chunks)
+            self.successes(&checker, &grasps[i], i, chunks)
         };
-        match adaptive::adaptive_scores(
-            total,
-            p.samples,
-            keep,
-            self.cancel,
-            &progress,
-            &successes,
-        ) {
+        match adaptive::adaptive_scores(total, samples, keep, self.cancel, &progress, &successes) {
             Some(v) => {
                 stats.samples_used = v.iter().map(|x| x.1).sum();
                 Scores {
-                    complete: v.iter().map(|x| x.1 >= req.score.samples).collect(),
+                    complete: v.iter().map(|x| x.1 >= samples).collect(),
                     values: v.into_iter().map(|x| Some(x.0)).collect(),
                 }
             }
@@ -212,8 +259,6 @@ impl Planning<'_> {
     fn score_full(&self, grasps: &[Grasp]) -> Vec<Option<f64>> {
         let req = self.req;
         let total = grasps.len();
-        let mut primary: ScoreSettings = req.score.clone();
-        primary.metrics = vec![req.metric];
         let scored_count = AtomicUsize::new(0);
         grasps
             .par_iter()
@@ -222,9 +267,12 @@ impl Planning<'_> {
                 if self.cancelled() {
                     return None;
                 }
-                let mut s = primary.clone();
-                s.seed = req.seed.wrapping_add(i as u64);
-                let v = oriented_score(&score_grasp(self.mesh, g, i, &s), req.metric);
+                let mut s = self.settings(i);
+                s.metrics = vec![req.metric];
+                let v = oriented_score(
+                    &score_grasp_by(self.mesh, g, i, &s, &req.gripper),
+                    req.metric,
+                );
                 let done = scored_count.fetch_add(1, Ordering::Relaxed) + 1;
                 if done % 64 == 0 || done == total {
                     self.progress(PlanPhase::Scored, done, total);
@@ -232,6 +280,13 @@ impl Planning<'_> {
                 Some(v)
             })
             .collect()
+    }
+
+    /// The collision checker of the plan's support plane (one for the whole plan: building a
+    /// local crop costs more than a search).
+    fn checker(&self) -> CollisionChecker<'_> {
+        let up = -Vector3::from(self.req.score.gravity_direction).normalize();
+        CollisionChecker::new(self.mesh, self.req.support_plane.resolve(self.mesh, &up))
     }
 
     /// Phase 3: the scored candidates that [`qualify`](qualifies), as (index, score) in
@@ -259,8 +314,13 @@ impl Planning<'_> {
     /// Phase 4: searches the approach ring of the ranked candidates, best first (ties by
     /// lower index), until `top` grasps are accepted: a candidate whose adaptive score is
     /// partial first gets every sample and goes back in the queue; one within the NMS
-    /// distance and angle of an accepted grasp is suppressed; one with a collision-free
-    /// approach is accepted, its metrics recomputed at its pose, and reported at once.
+    /// distance and angle of an accepted grasp is suppressed; at a candidate's collision-free
+    /// approach the pads are closed ([`close_pads`]), and the grasp becomes what they touch:
+    /// its contacts, normals and every metric (the ranking metric at the chosen pose is its
+    /// final score). One whose pad contacts fail force closure or the gravity check is dropped
+    /// (kept and flagged with `include_failing`); one whose final score is below the best
+    /// remaining queued score goes back in the queue with it, so the grasps come out in the
+    /// order of their final scores. Each is reported once the order is fixed.
     fn search(
         &self,
         cands: &[[Contact; 2]],
@@ -277,27 +337,42 @@ impl Planning<'_> {
             up,
             cone: req.approach_cone,
         };
-        // One checker for the whole plan: building a local crop costs more than a search.
-        let checker = CollisionChecker::new(mesh, req.support_plane.resolve(mesh, &up));
+        let checker = self.checker();
+        let ranked = order.len();
         let mut accepted: Vec<PlannedGrasp> = Vec::new();
         let mut accepted_contacts: Vec<[Contact; 2]> = Vec::new();
+        // Candidates already closed at their pose: their planned grasp, by candidate index.
+        let mut finals: std::collections::HashMap<usize, PlannedGrasp> = Default::default();
         let mut queue: std::collections::BinaryHeap<Ranked> =
             order.into_iter().map(|(i, v)| Ranked(v, i)).collect();
-        let full_params = RobustParams {
-            seed: req.seed,
-            ..req.score.robust_params()
-        };
-        while let Some(Ranked(score, i)) = queue.pop() {
+        let mut metrics = req.score.metrics.clone();
+        for m in [req.metric, Metric::ForceClosure] {
+            if !metrics.contains(&m) {
+                metrics.push(m);
+            }
+        }
+        while let Some(Ranked(_, i)) = queue.pop() {
             if accepted.len() >= req.top || self.cancelled() {
                 break;
             }
+            if let Some(planned) = finals.remove(&i) {
+                let pads = [0, 1].map(|k| contact_of(&planned, k));
+                if accepted_contacts
+                    .iter()
+                    .any(|a| same_grasp(a, &pads, req.nms_distance, req.nms_angle))
+                {
+                    stats.suppressed += 1;
+                    continue;
+                }
+                accepted_contacts.push(pads);
+                accepted.push(planned);
+                continue;
+            }
             if !complete[i] {
-                let p = RobustParams {
-                    seed: full_params.seed.wrapping_add(i as u64),
-                    ..full_params
-                };
-                let full =
-                    crate::metrics::robust_force_closure(mesh, &grasps[i], &req.gripper, req.score.mu, &p).p;
+                let samples = self.samples();
+                let chunks = samples.div_ceil(crate::metrics::montecarlo::CHUNK);
+                let full = self.successes(&checker, &grasps[i], i, 0..chunks);
+                let full = full as f64 / samples.max(1) as f64;
                 complete[i] = true;
                 stats.completed += 1;
                 if qualifies(req, full) {
@@ -314,34 +389,115 @@ impl Planning<'_> {
                 continue;
             }
             stats.approach_searched += 1;
-            let found = search_approach(&checker, &req.gripper, c, &ap);
-            self.progress(
-                PlanPhase::ApproachSearched,
-                stats.approach_searched,
-                req.top,
-            );
+            // Lift probability judged the candidate at its most downward approach (ring angle
+            // 0): that pose when it is free, else the middle of the longest free run.
+            let prefer = (req.metric == Metric::LiftProbability).then_some(0.0);
+            let found = search_approach_preferring(&checker, &req.gripper, c, &ap, prefer);
+            self.progress(PlanPhase::ApproachSearched, stats.approach_searched, ranked);
             let Some((approach, pose, opening)) = found else {
                 stats.all_approaches_collide += 1;
                 continue;
             };
+            let Ok(closure) = close_pads(mesh, &req.gripper, &pose, opening) else {
+                stats.pads_missed += 1;
+                continue;
+            };
+            // The squeeze settles a free object (it turns until both pads bear flat): the
+            // grasp the robot ends up holding is the settled one, so when the object turns
+            // and the gripper at the settled pose (approach path included) is free, that
+            // pose and its pads' touch are the grasp.
+            let (pose, closure) = match close_and_settle(
+                mesh,
+                &req.gripper,
+                &pose,
+                opening,
+                req.score.mu,
+                crate::grasp::PATCH_TOLERANCE,
+                crate::metrics::lift::MAX_TURN,
+            ) {
+                Ok(s)
+                    if s.turned > 0.0
+                        && s.stable
+                        && (s.closure.pose.rotation * Vector3::z()).dot(&up) <= 1e-12
+                        && checker
+                            .collides(&req.gripper.boxes(opening, req.standoff), &s.closure.pose)
+                            .is_none() =>
+                {
+                    (s.closure.pose, s.closure)
+                }
+                _ => (pose, closure),
+            };
             let grasp = Grasp {
-                contacts: *c,
+                contacts: closure.contacts(),
                 tip_pose: pose,
                 opening,
-                normals_from: NormalsFrom::Mesh,
+                normals_from: NormalsFrom::ClosingFingers,
                 warnings: Vec::new(),
             };
-            let mut s = req.score.clone();
-            s.seed = req.seed.wrapping_add(i as u64);
-            let metrics = score_grasp(mesh, &grasp, i, &s);
-            let planned =
-                PlannedGrasp::new(accepted.len() + 1, i, score, &grasp, approach, metrics);
-            (self.on_event)(&PlanEvent::Grasp(Box::new(planned.clone())));
-            accepted_contacts.push(*c);
-            accepted.push(planned);
+            let mut s = self.settings(i);
+            s.metrics = metrics.clone();
+            let mut scored = score_grasp_by(mesh, &grasp, i, &s, &req.gripper);
+            let still = LiftParams {
+                shake_acceleration: 0.0,
+                shake_angular_acceleration: 0.0,
+                ..s.lift_params(mesh, &req.gripper)
+            };
+            let holds = matches!(hold(&closure, &still), Hold::Holds(_));
+            let failed = failed_checks(&scored, holds);
+            let final_score = oriented_score(&scored, req.metric);
+            if !qualifies(req, final_score) || (!failed.is_empty() && !req.include_failing) {
+                stats.failed_checks += 1;
+                continue;
+            }
+            // Report only the metrics asked for; the checks were computed on the side.
+            let asked = &req.score.metrics;
+            if !asked.contains(&Metric::ForceClosure) {
+                scored.force_closure = None;
+                scored.force_closure_detail = None;
+            }
+            let mut planned = PlannedGrasp::new(0, i, final_score, &grasp, approach, scored);
+            planned.failed_checks = failed;
+            planned.pad_faces = closure.pads.map(|p| p.face_y);
+            finals.insert(i, planned);
+            queue.push(Ranked(final_score, i));
+        }
+        // The queue hands out final scores in order except where a later candidate's final
+        // score rose above its queued estimate: sort (stable; ties by candidate index).
+        accepted.sort_by(|a, b| {
+            b.score
+                .total_cmp(&a.score)
+                .then(a.candidate.cmp(&b.candidate))
+        });
+        for (k, g) in accepted.iter_mut().enumerate() {
+            g.rank = k + 1;
+            (self.on_event)(&PlanEvent::Grasp(Box::new(g.clone())));
         }
         accepted
     }
+}
+
+/// The checks a grasp fails: force closure of its pad contacts, and gravity: the two-pad
+/// hold model ([`hold`], the patches' friction and pressure moments under the grip force)
+/// holding the object against gravity alone (`holds`). The report's point-contact gravity
+/// resistance is reported beside it, not used here: on a rim or a handle it asks for
+/// hundreds of newtons that a pad's pressure over its patch does not need.
+fn failed_checks(s: &crate::score::GraspScore, holds: bool) -> Vec<PlanCheck> {
+    let mut out = Vec::new();
+    if s.force_closure != Some(true) {
+        out.push(PlanCheck::ForceClosure);
+    }
+    if !holds {
+        out.push(PlanCheck::Gravity);
+    }
+    out
+}
+
+/// Contact `k` of a planned grasp (for non-maximum suppression).
+fn contact_of(g: &PlannedGrasp, k: usize) -> Contact {
+    Contact::new(
+        nalgebra::Point3::from(g.contacts[k]),
+        Vector3::from(g.normals[k]),
+    )
 }
 
 /// Plans grasps of `mesh` (see the module docs). `on_event` receives progress and each grasp
@@ -439,9 +595,10 @@ pub fn plan(
     }
 
     let t1 = Instant::now();
+    let up = -Vector3::from(req.score.gravity_direction).normalize();
     let grasps: Vec<Grasp> = cands
         .iter()
-        .map(|c| contact_grasp(c, &req.gripper))
+        .map(|c| contact_grasp(c, &req.gripper, &up))
         .collect();
     let scores = run.score(&grasps, &mut stats);
     stats.score_s = t1.elapsed().as_secs_f64();
@@ -459,6 +616,8 @@ pub fn plan(
     stats.approach_s = t2.elapsed().as_secs_f64();
     let reason = if run.cancelled() {
         EmptyReason::Cancelled
+    } else if stats.pads_missed + stats.failed_checks > 0 {
+        EmptyReason::PadChecksFail
     } else {
         EmptyReason::AllApproachesCollide
     };

@@ -25,9 +25,11 @@ pub struct PlanRequest {
     pub candidates: usize,
     /// Sampler draws allowed per wanted candidate.
     pub attempts_per_candidate: usize,
-    /// Metric ranking the candidates.
+    /// Metric ranking the candidates (default lift probability: the probability that the
+    /// pads close on and lift the object under pose noise and a shake).
     pub metric: Metric,
-    /// Adaptive Monte Carlo for robust force closure (stop sampling candidates clearly out of
+    /// Adaptive Monte Carlo for the probability metrics, lift probability and robust force
+    /// closure (stop sampling candidates clearly out of
     /// the top; the returned grasps' metrics always use the full sample count).
     pub adaptive: bool,
     /// Minimum oriented score (higher is better; gravity resistance is negated).
@@ -53,14 +55,18 @@ pub struct PlanRequest {
     /// every metric as in a score request.
     #[serde(deserialize_with = "deserialize_plan_score")]
     pub score: ScoreSettings,
+    /// Also return grasps whose pad contacts fail the force-closure or gravity check (each
+    /// flagged in [`PlannedGrasp::failed_checks`]); by default they are not returned.
+    pub include_failing: bool,
 }
 
 /// The metrics reported for each planned grasp unless `score.metrics` names others.
-pub const PLAN_METRICS: [Metric; 4] = [
+pub const PLAN_METRICS: [Metric; 5] = [
     Metric::ForceClosure,
     Metric::GravityResistance,
     Metric::FerrariCanny,
     Metric::RobustForceClosure,
+    Metric::LiftProbability,
 ];
 
 /// `deserialize_with` for [`PlanRequest::score`]: a partial [`ScoreSettings`] whose missing
@@ -82,15 +88,16 @@ pub const MAX_CANDIDATES: usize = 100_000;
 pub const MIN_D_THETA: f64 = 1e-4;
 
 impl Default for PlanRequest {
-    /// The report's planner: Sawyer gripper, 1000 candidates scored by robust force closure
-    /// (N = 1000, sigma 5 mm), d_theta = 0.001 rad; antipodal sampling; top 5.
+    /// The report's planner (Sawyer gripper, 1000 candidates, d_theta = 0.001 rad, top 5) with
+    /// antipodal sampling, ranked by lift probability (the report ranks by robust force
+    /// closure, N = 1000, sigma 5 mm: `metric: robust_force_closure`).
     fn default() -> Self {
         Self {
             gripper: Gripper::preset("sawyer").expect("sawyer preset"),
             sampler: SamplerKind::Antipodal,
             candidates: 1000,
             attempts_per_candidate: 200,
-            metric: Metric::RobustForceClosure,
+            metric: Metric::LiftProbability,
             adaptive: true,
             min_score: None,
             top: 5,
@@ -105,6 +112,7 @@ impl Default for PlanRequest {
                 metrics: PLAN_METRICS.to_vec(),
                 ..ScoreSettings::default()
             },
+            include_failing: false,
         }
     }
 }
@@ -145,6 +153,12 @@ impl PlanRequest {
         }
         if self.top == 0 {
             return bad("top", "must be at least 1".into());
+        }
+        if self.score.support_plane != SupportPlaneSpec::Auto {
+            return bad(
+                "score.support_plane",
+                "a plan takes its support plane from its own support_plane field".into(),
+            );
         }
         if !(self.d_theta.is_finite() && self.d_theta >= MIN_D_THETA && self.d_theta <= 0.5) {
             return bad(
@@ -215,11 +229,14 @@ impl PlanRequest {
 #[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum PlanPhase {
-    /// Candidates sampled.
+    /// Candidates sampled: `done` candidates of the `total` requested.
     Sampled,
-    /// Candidates scored.
+    /// Candidates scored with the ranking metric: with adaptive Monte Carlo, `done` samples
+    /// drawn of `total` = candidates x samples (the hopeless stop early, so a phase may end
+    /// below `total`); otherwise `done` candidates of `total`.
     Scored,
-    /// Approach searches run.
+    /// Approach searches: `done` candidates searched of `total` ranked candidates (the search
+    /// stops once `top` grasps are found, usually far below `total`).
     ApproachSearched,
 }
 
@@ -227,7 +244,7 @@ pub enum PlanPhase {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
 pub enum PlanEvent {
-    /// Progress of a phase.
+    /// Progress of a phase (`done <= total`; the units are the phase's, see [`PlanPhase`]).
     Progress {
         /// Phase.
         phase: PlanPhase,
@@ -236,7 +253,7 @@ pub enum PlanEvent {
         /// Items planned for the phase.
         total: usize,
     },
-    /// A final grasp.
+    /// A final grasp, in rank order, once the search has fixed the order of final scores.
     Grasp(Box<PlannedGrasp>),
 }
 
@@ -251,6 +268,9 @@ pub enum EmptyReason {
     NoneInForceClosure,
     /// Every approach of every good candidate collides.
     AllApproachesCollide,
+    /// Some good candidates have collision-free approaches, but none of their pads, closed
+    /// there, touch the object and pass force closure and the gravity check.
+    PadChecksFail,
     /// The plan was cancelled.
     Cancelled,
 }
@@ -262,6 +282,7 @@ impl EmptyReason {
             Self::NoCandidatesInReach => "no pair of surface points fits the gripper's opening range",
             Self::NoneInForceClosure => "no candidate grasp is in force closure (or meets min_score)",
             Self::AllApproachesCollide => "every approach direction of every good candidate collides with the object or the support plane",
+            Self::PadChecksFail => "no candidate's pads, closed at a collision-free approach, touch the object and pass force closure and the gravity check",
             Self::Cancelled => "the plan was cancelled",
         }
     }
@@ -288,6 +309,12 @@ pub struct PlanStats {
     pub suppressed: usize,
     /// Searched candidates with no valid approach.
     pub all_approaches_collide: usize,
+    /// Searched candidates whose pads, closed at the chosen approach, touch nothing (or
+    /// start inside the object).
+    pub pads_missed: usize,
+    /// Searched candidates not returned because their pad contacts fail force closure or the
+    /// gravity check (or score nothing by the ranking metric) at the chosen pose.
+    pub failed_checks: usize,
     /// Seconds sampling.
     pub sample_s: f64,
     /// Seconds scoring.
@@ -330,8 +357,35 @@ pub struct PlannedGrasp {
     pub clearance_margin: f64,
     /// Fraction of the checked approach directions that were collision-free.
     pub valid_fraction: f64,
-    /// Every requested metric for this grasp.
+    /// Every requested metric for this grasp, on its pad contacts.
     pub metrics: GraspScore,
+    /// Where each finger's inner face stopped when the pads closed at the pose: its tip-frame
+    /// y (m; finger 0 on the -y side, finger 1 on +y). Their difference is the closed width.
+    pub pad_faces: [f64; 2],
+    /// The checks its pad contacts fail (empty unless the request has `include_failing`).
+    pub failed_checks: Vec<PlanCheck>,
+}
+
+/// A check a planned grasp's pad contacts must pass to be returned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum PlanCheck {
+    /// Force closure (the two-contact line test and the general test).
+    ForceClosure,
+    /// Gravity: squeezed with the grip force, the pads hold the object against gravity by
+    /// the two-pad hold model of lift probability (without the shake).
+    Gravity,
+}
+
+impl PlanCheck {
+    /// The name in JSON and the proto.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::ForceClosure => "force_closure",
+            Self::Gravity => "gravity",
+        }
+    }
 }
 
 impl PlannedGrasp {
@@ -363,6 +417,8 @@ impl PlannedGrasp {
             clearance_margin: a.clearance,
             valid_fraction: a.valid_fraction,
             metrics,
+            pad_faces: [-0.5 * g.opening, 0.5 * g.opening],
+            failed_checks: Vec::new(),
         }
     }
 }

@@ -28,4 +28,4 @@ pub use revolve::{revolve_closed_profile, solid_of_revolution};
 pub use samples::{
     nozzle, nozzle_profile, pawn, pawn_profile, sample_objects, SampleObject, PAWN_SCALE,
 };
-pub use thin::{bottle, cup, mug, tray, tube};
+pub use thin::{bottle, cup, mug, thin_objects, tray, tube};

@@ -165,3 +165,17 @@ fn densify_closed(pts: &[(f64, f64)], max_len: f64) -> Vec<(f64, f64)> {
     out.pop();
     out
 }
+
+/// The thin-walled objects: [`mug`], [`tray`], [`tube`] and [`bottle`] (a thin neck), named
+/// as their functions.
+pub fn thin_objects() -> Vec<super::SampleObject> {
+    [
+        ("mug", mug()),
+        ("tray", tray()),
+        ("tube", tube()),
+        ("bottle", bottle()),
+    ]
+    .into_iter()
+    .map(|(name, mesh)| super::SampleObject { name, mesh })
+    .collect()
+}

@@ -120,3 +120,8 @@ pub fn inside_by_parity(mesh: &Mesh, p: &Point3<f64>) -> bool {
     }
     crossings % 2 == 1
 }
+
+/// The Sawyer preset (the report's gripper), whose pads close tip poses.
+pub fn sawyer() -> graspd_core::gripper::Gripper {
+    graspd_core::gripper::Gripper::preset("sawyer").unwrap()
+}

@@ -71,14 +71,14 @@ proptest! {
         // Robust force closure, pose mode: noise lives in the gripper frame, so the same seed
         // draws the same perturbations; only borderline samples may flip.
         let p = RobustParams { samples: 300, mode: RobustMode::Pose, seed: 3, ..RobustParams::default() };
-        let (ra, rb) = (robust_force_closure(&mesh, &g, 0.5, &p), robust_force_closure(&mesh2, &g2, 0.5, &p));
+        let (ra, rb) = (robust_force_closure(&mesh, &g, &sawyer(), 0.5, &p), robust_force_closure(&mesh2, &g2, &sawyer(), 0.5, &p));
         prop_assert!((ra.successes as i64 - rb.successes as i64).abs() <= 3, "pose rfc {} vs {}", ra.successes, rb.successes);
 
         // Contacts mode perturbs world x and y (the report's): invariant under translation.
         let tr = motion([0.0; 3], t);
         let pc = RobustParams { samples: 300, seed: 3, ..RobustParams::default() };
-        let rc = robust_force_closure(&mesh, &g, 0.5, &pc);
-        let rt = robust_force_closure(&mesh.transformed(&tr), &g.transformed(&tr), 0.5, &pc);
+        let rc = robust_force_closure(&mesh, &g, &sawyer(), 0.5, &pc);
+        let rt = robust_force_closure(&mesh.transformed(&tr), &g.transformed(&tr), &sawyer(), 0.5, &pc);
         prop_assert!((rc.successes as i64 - rt.successes as i64).abs() <= 3, "contacts rfc {} vs {}", rc.successes, rt.successes);
     }
 }

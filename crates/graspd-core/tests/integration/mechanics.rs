@@ -392,6 +392,7 @@ fn monte_carlo_metrics_are_identical_on_1_and_4_threads() {
             let rc = robust_force_closure(
                 &mesh,
                 &g,
+                &sawyer(),
                 0.5,
                 &RobustParams {
                     seed: 5,
@@ -401,6 +402,7 @@ fn monte_carlo_metrics_are_identical_on_1_and_4_threads() {
             let rp = robust_force_closure(
                 &mesh,
                 &g,
+                &sawyer(),
                 0.5,
                 &RobustParams {
                     seed: 5,
@@ -432,21 +434,31 @@ fn monte_carlo_metrics_are_identical_on_1_and_4_threads() {
 fn wilson_interval_brackets_robust_probability() {
     let mesh = box_mesh();
     let g = box_side_grasp();
-    let r = robust_force_closure(&mesh, &g, 0.5, &RobustParams::default());
+    let r = robust_force_closure(&mesh, &g, &sawyer(), 0.5, &RobustParams::default());
     assert!(r.ci95[0] <= r.p && r.p <= r.ci95[1]);
     // A centred antipodal grasp on flat faces stays in closure under 5 mm noise unless a
     // perturbed point falls off the face (faces are 4-6 cm wide): most samples survive.
     assert!(r.p > 0.8, "{}", r.p);
+    // Pose mode closes the pads from the perturbed pose: from the Sawyer's full opening (a
+    // 5 mm margin per side would start a pad inside the box under 5 mm of noise), here with
+    // translation noise only (a tilted rigid pad meets the box's top edge first and the
+    // unsettled pose-mode test counts that as a failure; lift probability settles it).
+    let wide = graspd_core::grasp::Grasp {
+        opening: 0.075,
+        ..g.clone()
+    };
     let rp = robust_force_closure(
         &mesh,
-        &g,
+        &wide,
+        &sawyer(),
         0.5,
         &RobustParams {
             mode: RobustMode::Pose,
+            rotation_sigma: 0.0,
             ..RobustParams::default()
         },
     );
-    assert!(rp.p > 0.5, "pose mode {}", rp.p);
+    assert!(rp.p > 0.8, "pose mode {}", rp.p);
 }
 
 #[test]

@@ -307,6 +307,7 @@ fn approach_cone_and_support_plane_are_respected() {
 fn adaptive_scoring_agrees_with_full_sampling_within_intervals() {
     for mesh in [pawn_mesh(), nozzle_mesh()] {
         let mut req = request(200);
+        req.metric = Metric::RobustForceClosure;
         req.top = 5;
         req.score.samples = 1000;
         let adaptive = run(&mesh, &req);
@@ -336,4 +337,218 @@ fn adaptive_scoring_agrees_with_full_sampling_within_intervals() {
         }
         assert!(adaptive.stats.samples_used < full.stats.samples_used.max(200 * 1000));
     }
+}
+
+/// How far a gripper point may lie inside the object, or a contact off its pad face (m): the
+/// pads' contact tolerance.
+const TOUCH_TOLERANCE: f64 = 5e-4;
+
+/// Points on a 7 x 7 x 7 grid through box `b` (its faces included), in the frame `at`.
+fn box_points(
+    b: &graspd_core::gripper::GripperBox,
+    at: &nalgebra::Isometry3<f64>,
+) -> Vec<Point3<f64>> {
+    let n = 7;
+    let f = |t: usize| -1.0 + 2.0 * t as f64 / (n - 1) as f64;
+    let mut out = Vec::with_capacity(n * n * n);
+    for i in 0..n {
+        for j in 0..n {
+            for k in 0..n {
+                let h = b.half_extents;
+                let local = Point3::new(f(i) * h.x, f(j) * h.y, f(k) * h.z);
+                out.push(at * (b.centre * local));
+            }
+        }
+    }
+    out
+}
+
+/// A point of the gripper is allowed where it is outside the object (ray parity, the test's
+/// own) or within [`TOUCH_TOLERANCE`] of its surface, and not below the table `zmin`.
+fn assert_free(mesh: &Mesh, p: &Point3<f64>, zmin: f64, what: &str) {
+    if inside_by_parity(mesh, p) {
+        let d = mesh.closest_point(p).distance;
+        assert!(
+            d <= TOUCH_TOLERANCE,
+            "{what}: {p:?} is {:.2} mm inside the object",
+            d * 1e3
+        );
+    }
+    assert!(
+        p.z >= zmin - TOUCH_TOLERANCE,
+        "{what}: {p:?} below the table"
+    );
+}
+
+/// The closed gripper of every planned grasp, checked with the test's own geometry: the
+/// fingers placed with their inner faces at the returned contacts (each pad where it
+/// stopped), the palm at the pose, and the approach path (boxes at the pre-grasp opening
+/// swept back by the standoff) hold no point deeper than 0.5 mm in the object or below the
+/// table; each contact is on the surface, inside its pad's rectangle; closing the returned
+/// pose again gives the returned contacts; and the contacts pass force closure.
+fn check_closed_gripper(name: &str, mesh: &Mesh, g: &Gripper, standoff: f64, r: &PlanResult) {
+    assert!(
+        !r.grasps.is_empty(),
+        "{name}: no grasps: {:?} {:?}",
+        r.reason,
+        r.stats
+    );
+    let zmin = mesh.report().bounding_box.min[2];
+    for pg in &r.grasps {
+        let what = format!("{name} grasp {}", pg.rank);
+        let pose = graspd_core::grasp::pose_from_matrix(&pg.tip_pose).unwrap();
+        let inv = pose.inverse();
+        let [c0, c1] = pg.contacts.map(|c| inv * Point3::from(c));
+        let [y0, y1] = pg.pad_faces;
+        for (k, (c, face)) in [(c0, y0), (c1, y1)].iter().enumerate() {
+            let world = pose * c;
+            let d = mesh.closest_point(&world).distance;
+            assert!(d < 1e-6, "{what}: contact {k} is {d} m off the surface");
+            let tol = TOUCH_TOLERANCE;
+            assert!(
+                c.x.abs() <= g.finger_width / 2.0 + tol,
+                "{what}: contact {k} off the pad: x {}",
+                c.x
+            );
+            assert!(
+                c.z <= g.contact_depth + tol && c.z >= g.contact_depth - g.finger_length - tol,
+                "{what}: contact {k} off the pad: z {}",
+                c.z
+            );
+            // On the pad face, or in front of it by at most a pad tilted 10 degrees.
+            let gap = (c.y - face) * if k == 0 { 1.0 } else { -1.0 };
+            let tilt = 0.5 * g.finger_width.max(g.finger_length) * 10f64.to_radians().tan();
+            assert!(
+                gap >= -tol && gap <= tol + tilt,
+                "{what}: contact {k} {gap} m from its pad face"
+            );
+        }
+        let width = y1 - y0;
+        assert!(
+            width > 0.0 && width <= pg.opening + 1e-9,
+            "{what}: closed width {width}"
+        );
+        // Fingers at touch: finger 0's inner face at y0, finger 1's at y1; each pad pressed
+        // 1 mm further would be in the object (the pads really touch).
+        let [f0, f1, palm] = g.boxes(width, 0.0);
+        let shift = nalgebra::Isometry3::translation(0.0, 0.5 * (y0 + y1), 0.0);
+        for b in [f0, f1] {
+            for p in box_points(&b, &(pose * shift)) {
+                assert_free(mesh, &p, zmin, &format!("{what} closed {:?}", b.part));
+            }
+        }
+        // The pads really touch: 1 mm past each contact along its pad's closing direction
+        // is inside the object.
+        for (k, c) in [c0, c1].iter().enumerate() {
+            let push = if k == 0 { 1e-3 } else { -1e-3 };
+            let beyond = pose * Point3::new(c.x, c.y + push, c.z);
+            assert!(
+                inside_by_parity(mesh, &beyond),
+                "{what}: nothing behind contact {k}"
+            );
+        }
+        for p in box_points(&palm, &pose) {
+            assert_free(mesh, &p, zmin, &format!("{what} palm"));
+        }
+        for b in g.boxes(pg.opening, standoff) {
+            for p in box_points(&b, &pose) {
+                assert_free(mesh, &p, zmin, &format!("{what} approach {:?}", b.part));
+            }
+        }
+        let again = graspd_core::grasp::close_pads(mesh, g, &pose, pg.opening).unwrap();
+        for (k, c) in again.contacts().iter().enumerate() {
+            let p: [f64; 3] = c.point.coords.into();
+            let e = (c.point - Point3::from(pg.contacts[k])).norm();
+            assert!(e < 1e-9, "{what}: closing again gives contact {k} at {p:?}");
+        }
+        assert!(
+            pg.failed_checks.is_empty(),
+            "{what}: {:?}",
+            pg.failed_checks
+        );
+        assert_eq!(pg.metrics.force_closure, Some(true), "{what}");
+    }
+}
+
+#[test]
+fn planned_grasps_pass_an_independent_closed_gripper_check() {
+    use graspd_core::mesh::RepairOptions;
+    use graspd_core::shapes;
+    let repaired = |raw| Mesh::from_raw(raw, &RepairOptions::default()).unwrap();
+    // A frustum: side faces tilted 4.8 degrees from the vertical (the pads meet them face-on
+    // near the fingertips; 10 degrees and more they meet with their edges and slip).
+    let frustum =
+        shapes::solid_of_revolution(&[(0.0, 0.0), (0.03, 0.0), (0.025, 0.06), (0.0, 0.06)], 48)
+            .unwrap();
+    let both = ["sawyer", "franka-hand"].as_slice();
+    // The tray's 4 mm wall is thinner than the Sawyer's 3 cm smallest opening.
+    let franka = ["franka-hand"].as_slice();
+    for (name, mesh, grippers) in [
+        ("box", box_mesh(), both),
+        ("pawn", pawn_mesh(), both),
+        ("nozzle", nozzle_mesh(), both),
+        ("frustum", repaired(frustum), both),
+        ("mug", repaired(shapes::mug()), both),
+        ("tray", repaired(shapes::tray()), franka),
+    ] {
+        for &gripper in grippers {
+            let mut req = request(150);
+            req.gripper = Gripper::preset(gripper).unwrap();
+            let r = run(&mesh, &req);
+            check_closed_gripper(
+                &format!("{name} ({gripper})"),
+                &mesh,
+                &req.gripper,
+                req.standoff,
+                &r,
+            );
+        }
+    }
+}
+
+#[test]
+fn plans_are_ranked_by_final_score_and_progress_stays_within_totals() {
+    let mesh = pawn_mesh();
+    let req = request(150);
+    let events = std::sync::Mutex::new(Vec::new());
+    let r = plan(
+        &mesh,
+        &req,
+        &|e| events.lock().unwrap().push(e.clone()),
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    assert_eq!(req.metric, Metric::LiftProbability, "the default ranking");
+    for w in r.grasps.windows(2) {
+        assert!(
+            w[0].score >= w[1].score,
+            "{} before {}",
+            w[0].score,
+            w[1].score
+        );
+    }
+    for g in &r.grasps {
+        let lift = g
+            .metrics
+            .lift_probability
+            .as_ref()
+            .expect("lift is reported");
+        assert_eq!(
+            g.score, lift.p,
+            "the score is the final pose's lift probability"
+        );
+    }
+    let mut streamed = Vec::new();
+    for e in events.into_inner().unwrap() {
+        match e {
+            PlanEvent::Progress { phase, done, total } => {
+                assert!(done <= total, "{phase:?}: done {done} > total {total}")
+            }
+            PlanEvent::Grasp(g) => streamed.push(*g),
+        }
+    }
+    assert_eq!(
+        streamed, r.grasps,
+        "the stream carries the result's grasps in rank order"
+    );
 }
