@@ -191,30 +191,32 @@ class Bench:
 
     # -- graspd score --------------------------------------------------------------------
     def score_flags(self, mass: float):
+        # The simulated object floats in free space (no table): no support plane for the
+        # collision report and lift probability.
         return ["--gripper", GRASPD_GRIPPER, "--mass", repr(mass), "--mu", repr(self.a.mu),
-                "--grip-force-limit", repr(GRIP_FORCE), "--units", self.a.units]
+                "--grip-force-limit", repr(GRIP_FORCE), "--units", self.a.units,
+                "--support-plane", "none"]
 
     def resolvable(self, mesh: str, grasps: list, mass: float, tmp: str):
-        """Indices of the grasps `graspd score` resolves (both fingers close on the surface),
-        and the error of each one it does not: score stops at the first such grasp, so it is
-        dropped and the rest rescored (with the cheap force_closure only)."""
-        keep = list(range(len(grasps)))
-        unresolved = {}
+        """Indices of the grasps `graspd score` resolves (both pads close on the surface),
+        and the error of each one it does not: score reports every grasp's result or error
+        (exit code 2 when any failed), so one cheap run (force_closure only) tells them apart."""
         path = os.path.join(tmp, "resolve.json")
-        while keep:
-            write_json(path, {"grasps": [grasps[i] for i in keep]})
-            cmd = [self.graspd, "score", "--mesh", mesh, "--grasps", path,
-                   "--metrics", "force_closure", "--json"] + self.score_flags(mass)
-            p = self.r.run(cmd, check=False, record=False)
-            if p.returncode == 0:
-                break
-            m = re.search(r"grasp (\d+): (.*)", p.stderr)
-            if not m:
-                raise SystemExit(f"bench-sim: graspd score failed: {p.stderr.strip()}")
-            k = int(m.group(1))
-            unresolved[keep[k]] = m.group(2).strip()
-            del keep[k]
-        return keep, unresolved
+        write_json(path, {"grasps": grasps})
+        cmd = [self.graspd, "score", "--mesh", mesh, "--grasps", path,
+               "--metrics", "force_closure", "--json"] + self.score_flags(mass)
+        p = self.r.run(cmd, check=False, record=False)
+        try:
+            res = json.loads(p.stdout)["results"]
+        except (ValueError, KeyError):
+            raise SystemExit(f"bench-sim: graspd score failed (exit {p.returncode}): {p.stderr.strip()}")
+        keep, unresolved = [], {}
+        for r in res:
+            if "error" in r:
+                unresolved[r["index"]] = r["error"]["message"]
+            else:
+                keep.append(r["index"])
+        return sorted(keep), unresolved
 
     def score(self, mesh: str, grasps: list, keep: list, mass: float, tmp: str):
         """{label: [value or None per grasp]} (sign applied; None = unresolved) and the
