@@ -293,6 +293,7 @@ pub fn planned_grasp(g: PlannedGrasp) -> proto::PlannedGrasp {
         clearance_margin: g.clearance_margin,
         valid_fraction: g.valid_fraction,
         metrics: Some(grasp_score(g.metrics)),
+        pad_faces: g.pad_faces.to_vec(),
         failed_checks: g
             .failed_checks
             .iter()

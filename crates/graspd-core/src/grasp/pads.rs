@@ -312,7 +312,9 @@ const SETTLE_STEPS: [f64; 3] = [0.1, 0.05, 0.02];
 /// a curved mesh). This follows that descent from `tip_pose`: it turns the jaws about the
 /// grasp centre (about the tip frame's x and z, the axes across the closing axis) to the
 /// neighbouring orientation of least closed width, in steps of 0.1, 0.05 and 0.02 rad, while
-/// a step narrows the jaws by more than `resist` per radian, then closes the pads there.
+/// a step narrows the jaws by more than `resist` per radian, then closes the pads there. Pads
+/// that already bear face-on on both sides, on one squeeze line inside both friction cones,
+/// are taken as settled where they are (within the face-on angle of the width minimum).
 ///
 /// [`lift_probability`]: crate::metrics::lift_probability The object counts as squeezed out
 /// (not stable) when it would turn by more than `max_turn` rad, or when at the end the pads
@@ -331,6 +333,20 @@ pub fn close_and_settle(
     max_turn: f64,
 ) -> Result<Settled, PoseError> {
     let first = close_pads(mesh, gripper, tip_pose, opening)?;
+    let cos_half = mu.atan().cos();
+    // Pads that already bear face-on on both sides, on one squeeze line inside both friction
+    // cones, are at the width minimum or within the face-on angle of it (the turn that would
+    // make them flush changes neither verdict): the object is settled where it is.
+    if first.aligned
+        && first.pads.iter().all(|p| p.patch.face_on)
+        && first.squeeze_holds(cos_half)
+    {
+        return Ok(Settled {
+            closure: first,
+            turned: 0.0,
+            stable: true,
+        });
+    }
     let mut pose = *tip_pose;
     let mut width = first.closed_opening;
     let [a, b] = first.contacts();
@@ -370,7 +386,6 @@ pub fn close_and_settle(
     } else {
         first
     };
-    let cos_half = mu.atan().cos();
     let stable = closure.squeeze_holds(cos_half) && closure.pads.iter().all(|p| p.patch.face_on);
     Ok(Settled {
         closure,
