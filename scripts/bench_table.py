@@ -13,7 +13,7 @@ PLAN.json     output of `cargo run --release -p graspd-core --example bench_plan
               samplers; crates/graspd-core/benches/bench_plan.rs);
               with --baseline-plan OBJECT=FILE (the baseline's `plan --json`) and --baseline-rescore
               OBJECT=FILE (the baseline's `score --json` of graspd's planned grasps)
-CRITERION_DIR target/criterion of `cargo bench -p graspd-core --bench metrics` (adds criterion's medians;
+CRITERION_DIR target/criterion of `cargo bench -p graspd-core --features bench --bench metrics` (adds criterion's medians;
               crates/graspd-core/benches/metrics.rs)
 META.json     {"machine": ..., "commands": [...], ...} written by scripts/bench-baseline
 """
@@ -682,7 +682,7 @@ def main():
               "candidate allowed)", ""]
         L += samplers_section(gp) + [""]
     if a.criterion:
-        L += ["### Criterion medians (`cargo bench -p graspd-core --bench metrics`)", ""]
+        L += ["### Criterion medians (`cargo bench -p graspd-core --features bench --bench metrics`)", ""]
         L += criterion_section(a.criterion, a.since) + [""]
     print("\n".join(L))
 
