@@ -127,6 +127,42 @@ fn score_box_grasps_json() {
 }
 
 #[test]
+fn score_reports_every_grasp_and_fails_when_any_did() {
+    let dir = tempfile::tempdir().unwrap();
+    let grasps = dir.path().join("g.json");
+    // Grasp 1's tip pose is 1 m above the box: its pads close on nothing.
+    std::fs::write(
+        &grasps,
+        r#"{"grasps": [
+            {"contacts": [[-0.025, 0.0, 0.03], [0.025, 0.0, 0.03]]},
+            {"tip_pose": [[-1,0,0,0],[0,1,0,0],[0,0,-1,1.0],[0,0,0,1]], "opening": 0.07},
+            {"tip_pose": [[-1,0,0,0],[0,1,0,0],[0,0,-1,0.03],[0,0,0,1]], "opening": 0.07}
+        ]}"#,
+    )
+    .unwrap();
+    let out = graspd()
+        .args(["score", "--json", "--metrics", "force_closure", "--mesh"])
+        .arg(meshes().join("box.stl"))
+        .arg("--grasps")
+        .arg(&grasps)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "any failed grasp fails the command");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("1 of 3 grasps could not be scored"), "{err}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let r = v["results"].as_array().unwrap();
+    assert_eq!(r.len(), 3, "every grasp has its result or its error");
+    assert_eq!(r[0]["force_closure"], true);
+    assert_eq!(r[1]["index"], 1);
+    assert_eq!(r[1]["error"]["kind"], "invalid_argument");
+    assert_eq!(r[1]["error"]["field"], "grasps[1]");
+    assert!(r[1]["error"]["message"].as_str().unwrap().contains("nothing"), "{}", r[1]);
+    assert_eq!(r[2]["force_closure"], true);
+    assert_eq!(r[2]["normals_from"], "closing_fingers");
+}
+
+#[test]
 fn bad_input_is_a_clear_error_not_a_panic() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.obj");
