@@ -1,7 +1,9 @@
-//! The object-store backend against a real S3-compatible server: s3s-fs (crates.io), which
-//! keeps each bucket as a directory, started on loopback by these tests. `scripts/test`
-//! installs it; the binary is found through `GRASPD_S3S_FS`, `target/tools/bin/s3s-fs` or the
-//! PATH. Without it the tests say so and pass, unless `GRASPD_REQUIRE_S3=1` (set by
+//! The object-store backend against a real S3-compatible server: s3s-fs's (crates.io), which
+//! keeps each bucket as a directory, served by the workspace's `graspd-s3-server`
+//! (`crates/graspd-s3-server`) and started on loopback by these tests. `scripts/test` builds
+//! it; the binary is found through `GRASPD_S3S_FS`, `target/{ci,release}/graspd-s3-server`,
+//! `target/tools/bin/s3s-fs` (`cargo install s3s-fs --features binary`, the same server) or
+//! the PATH. Without it the tests say so and pass, unless `GRASPD_REQUIRE_S3=1` (set by
 //! `scripts/test`, hence in CI), where its absence fails them.
 //!
 //! Two `graspd serve` processes share one bucket; a mesh uploaded to one is read, scored and
@@ -26,9 +28,16 @@ fn s3s_fs() -> Option<PathBuf> {
     if let Some(p) = std::env::var_os("GRASPD_S3S_FS") {
         return Some(p.into());
     }
-    let local = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/tools/bin/s3s-fs");
-    if local.is_file() {
-        return Some(local);
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for local in [
+        "target/ci/graspd-s3-server",
+        "target/release/graspd-s3-server",
+        "target/tools/bin/s3s-fs",
+    ] {
+        let local = root.join(local);
+        if local.is_file() {
+            return Some(local);
+        }
     }
     std::env::var_os("PATH").and_then(|paths| {
         std::env::split_paths(&paths)
@@ -44,10 +53,10 @@ fn s3s_fs_or_skip() -> Option<PathBuf> {
         let required = std::env::var("GRASPD_REQUIRE_S3").is_ok_and(|v| v == "1");
         assert!(
             !required,
-            "GRASPD_REQUIRE_S3=1 but no s3s-fs: install it with \
-             `cargo install s3s-fs@0.14.1 --features binary --locked --root target/tools`"
+            "GRASPD_REQUIRE_S3=1 but no S3 server: build it with \
+             `cargo build --release -p graspd-s3-server`"
         );
-        eprintln!("skipping: no s3s-fs binary (scripts/test installs it)");
+        eprintln!("skipping: no S3 server binary (scripts/test builds graspd-s3-server)");
     }
     found
 }
