@@ -35,7 +35,9 @@ struct Opt {
 #[tokio::main]
 async fn main() -> Result<(), Box<dyn std::error::Error>> {
     let opt = Opt::parse();
-    let mut builder = S3ServiceBuilder::new(FileSystem::new(&opt.root)?);
+    let fs = FileSystem::new(&opt.root)
+        .map_err(|e| format!("{}: cannot serve it: {e:?}", opt.root.display()))?;
+    let mut builder = S3ServiceBuilder::new(fs);
     if let (Some(ak), Some(sk)) = (opt.access_key, opt.secret_key) {
         builder.set_auth(SimpleAuth::from_single(ak, sk));
     }
