@@ -147,7 +147,11 @@ fn score_reports_every_grasp_and_fails_when_any_did() {
         .arg(&grasps)
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(2), "any failed grasp fails the command");
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "any failed grasp fails the command"
+    );
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("1 of 3 grasps could not be scored"), "{err}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
@@ -157,7 +161,14 @@ fn score_reports_every_grasp_and_fails_when_any_did() {
     assert_eq!(r[1]["index"], 1);
     assert_eq!(r[1]["error"]["kind"], "invalid_argument");
     assert_eq!(r[1]["error"]["field"], "grasps[1]");
-    assert!(r[1]["error"]["message"].as_str().unwrap().contains("nothing"), "{}", r[1]);
+    assert!(
+        r[1]["error"]["message"]
+            .as_str()
+            .unwrap()
+            .contains("nothing"),
+        "{}",
+        r[1]
+    );
     assert_eq!(r[2]["force_closure"], true);
     assert_eq!(r[2]["normals_from"], "closing_fingers");
 }

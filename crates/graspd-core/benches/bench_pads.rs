@@ -17,7 +17,10 @@
 //!
 //! Built as the example `bench_pads` of graspd-core: `target/release/examples/bench_pads`.
 
+// The timing helpers shared with bench_table and bench_plan; this program reads no grasps
+// file (their `read_grasps`).
 #[path = "common/bench.rs"]
+#[allow(dead_code)]
 mod bench;
 use bench::{median, Timer};
 use graspd_core::grasp::{close_fingers, close_pads, pose_from_matrix};
@@ -76,7 +79,10 @@ fn main() {
     for (name, mesh) in [("pawn", &pawn), ("box_16k", &boxed)] {
         out.insert(name.into(), bench_mesh(name, mesh, &timer));
     }
-    println!("{}", serde_json::to_string_pretty(&Value::Object(out)).unwrap());
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&Value::Object(out)).unwrap()
+    );
 }
 
 /// The figures of one mesh.
@@ -130,7 +136,9 @@ fn bench_mesh(name: &str, mesh: &Mesh, timer: &Timer) -> Value {
         let t = timer.time(|| lift_probability(mesh, &checker, gripper, pose, *opening, &lp));
         lift_t.push(t["median_s"].as_f64().unwrap());
         let g = graspd_core::grasp::Grasp {
-            contacts: close_pads(mesh, gripper, pose, *opening).unwrap().contacts(),
+            contacts: close_pads(mesh, gripper, pose, *opening)
+                .unwrap()
+                .contacts(),
             tip_pose: *pose,
             opening: *opening,
             normals_from: graspd_core::grasp::NormalsFrom::ClosingFingers,

@@ -337,9 +337,7 @@ pub fn close_and_settle(
     // Pads that already bear face-on on both sides, on one squeeze line inside both friction
     // cones, are at the width minimum or within the face-on angle of it (the turn that would
     // make them flush changes neither verdict): the object is settled where it is.
-    if first.aligned
-        && first.pads.iter().all(|p| p.patch.face_on)
-        && first.squeeze_holds(cos_half)
+    if first.aligned && first.pads.iter().all(|p| p.patch.face_on) && first.squeeze_holds(cos_half)
     {
         return Ok(Settled {
             closure: first,
