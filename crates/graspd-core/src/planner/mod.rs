@@ -50,13 +50,16 @@ pub fn oriented_score(score: &crate::score::GraspScore, metric: Metric) -> f64 {
 }
 
 /// A candidate as a grasp: pose from the contacts, pre-grasp opening of the gripper.
-fn contact_grasp(c: &[Contact; 2], gripper: &crate::gripper::Gripper, up: &Vector3<f64>) -> Grasp {
+fn contact_grasp(
+    c: &[Contact; 2],
+    gripper: &crate::gripper::Gripper,
+    ring: &Ring,
+    theta: f64,
+) -> Grasp {
     let d = (c[1].point - c[0].point).norm();
     Grasp {
         contacts: *c,
-        // The pose of the most downward approach (ring angle 0): where lift probability and
-        // robust force closure's pose mode judge a candidate before its approach search.
-        tip_pose: Ring::new(c, up).pose(0.0),
+        tip_pose: ring.pose(theta),
         opening: gripper.pregrasp_opening(d).unwrap_or(d),
         normals_from: NormalsFrom::Mesh,
         warnings: Vec::new(),
@@ -152,6 +155,57 @@ impl Planning<'_> {
             sampler::sample_candidates_with_progress(self.mesh, &sp, self.cancel, &sampled);
         stats.sampled = sstats;
         cands
+    }
+
+    /// Each candidate as a grasp at the pose its ranking metric judges it at, with that
+    /// pose's ring angle: the most downward approach (angle 0) for every metric but lift
+    /// probability; for lift probability, the collision-free approach nearest the most
+    /// downward one on a coarse ring of 64 directions (from above, inside the approach cone),
+    /// since a lift from a colliding pose is 0 whatever the grasp (a tall object's body is
+    /// reached from the side). The approach search then prefers that angle.
+    fn candidate_poses(&self, cands: &[[Contact; 2]]) -> (Vec<Grasp>, Vec<f64>) {
+        let req = self.req;
+        let up = -Vector3::from(req.score.gravity_direction).normalize();
+        if req.metric != Metric::LiftProbability {
+            return cands
+                .iter()
+                .map(|c| (contact_grasp(c, &req.gripper, &Ring::new(c, &up), 0.0), 0.0))
+                .unzip();
+        }
+        let checker = self.checker();
+        let cone = req
+            .approach_cone
+            .map(|c| (Vector3::from(c.direction).normalize(), c.max_angle.cos()));
+        const DIRECTIONS: usize = 64;
+        let step = std::f64::consts::TAU / DIRECTIONS as f64;
+        cands
+            .par_iter()
+            .map(|c| {
+                let ring = Ring::new(c, &up);
+                let d = (c[1].point - c[0].point).norm();
+                let opening = req.gripper.pregrasp_opening(d).unwrap_or(d);
+                let boxes = req.gripper.boxes(opening, req.standoff);
+                // 0, +step, -step, +2 step, ...: nearest the most downward first.
+                let theta = (0..DIRECTIONS)
+                    .map(|k| {
+                        let j = k.div_ceil(2) as f64;
+                        if k % 2 == 1 {
+                            j * step
+                        } else {
+                            -j * step
+                        }
+                    })
+                    .find(|&t| {
+                        let z = ring.direction(t);
+                        !self.cancelled()
+                            && z.dot(&up) <= 1e-12
+                            && cone.is_none_or(|(dir, cos_max)| z.dot(&dir) >= cos_max)
+                            && checker.collides(&boxes, &ring.pose(t)).is_none()
+                    })
+                    .unwrap_or(0.0);
+                (contact_grasp(c, &req.gripper, &ring, theta), theta)
+            })
+            .unzip()
     }
 
     /// Phase 2: scores every candidate grasp with the primary metric, adaptively for the
@@ -325,6 +379,7 @@ impl Planning<'_> {
         &self,
         cands: &[[Contact; 2]],
         grasps: &[Grasp],
+        thetas: &[f64],
         order: Vec<(usize, f64)>,
         mut complete: Vec<bool>,
         stats: &mut PlanStats,
@@ -389,9 +444,10 @@ impl Planning<'_> {
                 continue;
             }
             stats.approach_searched += 1;
-            // Lift probability judged the candidate at its most downward approach (ring angle
-            // 0): that pose when it is free, else the middle of the longest free run.
-            let prefer = (req.metric == Metric::LiftProbability).then_some(0.0);
+            // Lift probability judged the candidate at its provisional approach (see
+            // `candidate_poses`): that pose when it is free, else the middle of the longest
+            // free run.
+            let prefer = (req.metric == Metric::LiftProbability).then_some(thetas[i]);
             let found = search_approach_preferring(&checker, &req.gripper, c, &ap, prefer);
             self.progress(PlanPhase::ApproachSearched, stats.approach_searched, ranked);
             let Some((approach, pose, opening)) = found else {
@@ -595,11 +651,7 @@ pub fn plan(
     }
 
     let t1 = Instant::now();
-    let up = -Vector3::from(req.score.gravity_direction).normalize();
-    let grasps: Vec<Grasp> = cands
-        .iter()
-        .map(|c| contact_grasp(c, &req.gripper, &up))
-        .collect();
+    let (grasps, thetas) = run.candidate_poses(&cands);
     let scores = run.score(&grasps, &mut stats);
     stats.score_s = t1.elapsed().as_secs_f64();
     if run.cancelled() {
@@ -612,7 +664,7 @@ pub fn plan(
     }
 
     let t2 = Instant::now();
-    let accepted = run.search(&cands, &grasps, order, scores.complete, &mut stats);
+    let accepted = run.search(&cands, &grasps, &thetas, order, scores.complete, &mut stats);
     stats.approach_s = t2.elapsed().as_secs_f64();
     let reason = if run.cancelled() {
         EmptyReason::Cancelled
