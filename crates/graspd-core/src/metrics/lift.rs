@@ -36,7 +36,7 @@
 //! default 20 rad/s², the fastest joint acceleration of a Franka arm), whose load on the
 //! object is `m α × (c - o)` and `I_c α`. Masses in kg, lengths in m, forces in N.
 
-use super::montecarlo::{chunk_rng, run_chunks, CHUNK};
+use super::montecarlo::{chunk_rng, run_chunks_of};
 use super::stats::wilson95;
 use crate::grasp::{close_and_settle, PadClosure};
 use crate::gripper::{CollisionChecker, Gripper};
@@ -360,7 +360,7 @@ pub fn lift_probability(
     opening: f64,
     p: &LiftParams,
 ) -> LiftProbability {
-    let chunks = run_chunks(p.samples, p.seed, SALT, |rng, _, count| {
+    let chunks = run_chunks_of(LIFT_CHUNK, p.samples, p.seed, SALT, |rng, _, count| {
         tally((0..count).map(|_| sample(mesh, checker, gripper, pose, opening, p, rng)))
     });
     let (successes, failures) = chunks
@@ -371,7 +371,12 @@ pub fn lift_probability(
     finish(successes, failures, p.samples)
 }
 
-/// Successes among the samples of chunks `chunks` (of [`CHUNK`] samples each, the same
+/// Samples per Monte Carlo chunk of lift probability (16: each sample closes and settles the
+/// pads, so a call spreads over the cores and adaptive sampling drops hopeless candidates
+/// after 16 samples rather than 64).
+pub const LIFT_CHUNK: usize = 16;
+
+/// Successes among the samples of chunks `chunks` (of [`LIFT_CHUNK`] samples each, the same
 /// streams as [`lift_probability`]), computed sequentially: the building block of adaptive
 /// sampling.
 pub fn lift_successes(
@@ -385,8 +390,8 @@ pub fn lift_successes(
 ) -> usize {
     chunks
         .map(|c| {
-            let start = c * CHUNK;
-            let count = CHUNK.min(p.samples.saturating_sub(start));
+            let start = c * LIFT_CHUNK;
+            let count = LIFT_CHUNK.min(p.samples.saturating_sub(start));
             let mut rng = chunk_rng(p.seed, SALT, c);
             tally((0..count).map(|_| sample(mesh, checker, gripper, pose, opening, p, &mut rng))).0
         })

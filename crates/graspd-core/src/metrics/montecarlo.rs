@@ -23,12 +23,23 @@ where
     T: Send,
     F: Fn(&mut ChaCha8Rng, usize, usize) -> T + Sync,
 {
-    let chunks = samples.div_ceil(CHUNK);
+    run_chunks_of(CHUNK, samples, seed, salt, f)
+}
+
+/// [`run_chunks`] with chunks of `chunk` samples (a metric whose samples are expensive uses
+/// smaller chunks: more parallelism per call, and finer steps for adaptive sampling).
+pub fn run_chunks_of<T, F>(chunk: usize, samples: usize, seed: u64, salt: u64, f: F) -> Vec<T>
+where
+    T: Send,
+    F: Fn(&mut ChaCha8Rng, usize, usize) -> T + Sync,
+{
+    let chunk = chunk.max(1);
+    let chunks = samples.div_ceil(chunk);
     (0..chunks)
         .into_par_iter()
         .map(|c| {
-            let start = c * CHUNK;
-            let count = CHUNK.min(samples - start);
+            let start = c * chunk;
+            let count = chunk.min(samples - start);
             let mut rng = chunk_rng(seed, salt, c);
             f(&mut rng, start, count)
         })

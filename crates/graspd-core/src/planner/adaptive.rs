@@ -7,7 +7,6 @@
 //! the full-sample metric, so contenders' scores are exactly the full-sample values, on any
 //! number of threads.
 
-use crate::metrics::montecarlo::CHUNK;
 use crate::metrics::stats::wilson95;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -20,20 +19,22 @@ struct Arm {
     active: bool,
 }
 
-/// Scores `count` candidates by a probability metric of `samples` samples with adaptive
-/// sampling: `successes(i, chunks)` counts candidate `i`'s successes in those chunks of its
+/// Scores `count` candidates by a probability metric of `samples` samples, drawn in chunks of
+/// `chunk`, with adaptive sampling: `successes(i, chunks)` counts candidate `i`'s successes in those chunks of its
 /// own seeded streams. Returns `(p, samples used)` per candidate (`None` if cancelled) and
 /// calls `progress(round_samples_total)` after each round.
 pub fn adaptive_scores(
     count: usize,
     samples: usize,
+    chunk: usize,
     keep: usize,
     cancel: &AtomicBool,
     progress: &(dyn Fn(usize) + Sync),
     successes: &(dyn Fn(usize, std::ops::Range<usize>) -> usize + Sync),
 ) -> Option<Vec<(f64, usize)>> {
-    let total_chunks = samples.div_ceil(CHUNK);
-    let samples_of = |chunks: usize| (chunks * CHUNK).min(samples);
+    let chunk = chunk.max(1);
+    let total_chunks = samples.div_ceil(chunk);
+    let samples_of = |chunks: usize| (chunks * chunk).min(samples);
     let mut arms = vec![
         Arm {
             active: true,

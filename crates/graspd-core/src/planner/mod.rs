@@ -234,6 +234,14 @@ impl Planning<'_> {
         }
     }
 
+    /// The samples per Monte Carlo chunk of the primary probability metric.
+    fn chunk(&self) -> usize {
+        match self.req.metric {
+            Metric::LiftProbability => crate::metrics::lift::LIFT_CHUNK,
+            _ => crate::metrics::montecarlo::CHUNK,
+        }
+    }
+
     /// The score settings of candidate `i` (seed `seed + i`), with the plan's support plane.
     fn settings(&self, i: usize) -> ScoreSettings {
         let mut s = self.req.score.clone();
@@ -293,7 +301,15 @@ impl Planning<'_> {
         let successes = |i: usize, chunks: std::ops::Range<usize>| {
             self.successes(&checker, &grasps[i], i, chunks)
         };
-        match adaptive::adaptive_scores(total, samples, keep, self.cancel, &progress, &successes) {
+        match adaptive::adaptive_scores(
+            total,
+            samples,
+            self.chunk(),
+            keep,
+            self.cancel,
+            &progress,
+            &successes,
+        ) {
             Some(v) => {
                 stats.samples_used = v.iter().map(|x| x.1).sum();
                 Scores {
@@ -425,7 +441,7 @@ impl Planning<'_> {
             }
             if !complete[i] {
                 let samples = self.samples();
-                let chunks = samples.div_ceil(crate::metrics::montecarlo::CHUNK);
+                let chunks = samples.div_ceil(self.chunk());
                 let full = self.successes(&checker, &grasps[i], i, 0..chunks);
                 let full = full as f64 / samples.max(1) as f64;
                 complete[i] = true;
