@@ -1,6 +1,7 @@
 //! Durability of the mesh store under the real server process: kill -9 at any moment of an
 //! upload leaves the store readable with every acknowledged mesh, and nothing half-written is
-//! ever visible; a clean restart keeps every mesh.
+//! ever visible (an upload killed between its commit and its answer may be stored, whole);
+//! a clean restart keeps every mesh.
 
 use crate::common::process::ServerProcess;
 use graspd_core::mesh::write_obj;
@@ -69,11 +70,15 @@ async fn kill_9_during_uploads_loses_nothing_acknowledged() {
             "round {round}: lost {:?}",
             acknowledged.difference(&ids).collect::<Vec<_>>()
         );
-        assert_eq!(
-            ids.len(),
-            acknowledged.len(),
-            "round {round}: unacknowledged mesh visible"
+        // An upload the kill cut after its commit but before its answer is stored without an
+        // acknowledgement: at most the one in flight, and whole (it parses); from then on it
+        // is kept like the acknowledged ones.
+        let unacknowledged: Vec<String> = ids.difference(&acknowledged).cloned().collect();
+        assert!(
+            unacknowledged.len() <= 1,
+            "round {round}: unacknowledged meshes visible: {unacknowledged:?}"
         );
+        acknowledged.extend(unacknowledged);
         for id in &acknowledged {
             assert!(
                 readable(&client, &s, id).await,
