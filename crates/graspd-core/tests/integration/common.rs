@@ -125,3 +125,30 @@ pub fn inside_by_parity(mesh: &Mesh, p: &Point3<f64>) -> bool {
 pub fn sawyer() -> graspd_core::gripper::Gripper {
     graspd_core::gripper::Gripper::preset("sawyer").unwrap()
 }
+
+/// A GLB file read as a viewer reads it: the document parsed and validated by the `gltf`
+/// crate, every buffer the file's own BIN chunk at least as long as the buffer declares, and
+/// no images (graspd writes none). Returns the document and each buffer's bytes.
+pub fn read_glb(bytes: &[u8]) -> (gltf::Document, Vec<Vec<u8>>) {
+    let glb = gltf::Gltf::from_slice(bytes).expect("a valid glTF document");
+    assert_eq!(glb.document.images().count(), 0, "graspd writes no images");
+    let buffers = glb
+        .document
+        .buffers()
+        .map(|b| {
+            assert!(
+                matches!(b.source(), gltf::buffer::Source::Bin),
+                "buffer {} is not the GLB's BIN chunk",
+                b.index()
+            );
+            let blob = glb.blob.clone().expect("a BIN chunk");
+            assert!(
+                blob.len() >= b.length(),
+                "BIN chunk shorter than buffer {}",
+                b.index()
+            );
+            blob
+        })
+        .collect();
+    (glb.document, buffers)
+}

@@ -3,6 +3,7 @@
 use std::collections::{HashMap, HashSet};
 use std::io::ErrorKind;
 
+use crate::common::read_glb;
 use graspd_core::export::{write_glb, SceneBox, SceneGroup, SceneMesh, ScenePoint};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
@@ -172,8 +173,7 @@ fn scene_round_trips_through_gltf() {
     };
     let b = glb(&object, &groups);
     let gltf = gltf::Gltf::from_slice(&b).expect("valid glTF");
-    let (doc, buffers, images) = gltf::import_slice(&b).expect("importable glTF");
-    assert!(images.is_empty());
+    let (doc, buffers) = read_glb(&b);
     assert_eq!(doc.nodes().count(), gltf.document.nodes().count());
 
     // Nodes: root, object, and per group 1 + 3 boxes + 2 points.
@@ -317,7 +317,7 @@ fn group_without_pose_has_identity_transform() {
     let mut g = grasp(1, BLUE);
     g.pose = None;
     let b = glb(&object, std::slice::from_ref(&g));
-    let (doc, _, _) = gltf::import_slice(&b).unwrap();
+    let (doc, _) = read_glb(&b);
     let node = doc.nodes().find(|n| n.name() == Some("grasp 1")).unwrap();
     assert_eq!(local(&node).0, Isometry3::identity());
     let point = doc
@@ -342,7 +342,7 @@ fn empty_scene_is_valid() {
     let gltf = gltf::Gltf::from_slice(&b).unwrap();
     assert_eq!(gltf.document.nodes().count(), 2);
     assert_eq!(gltf.document.meshes().count(), 0);
-    gltf::import_slice(&b).unwrap();
+    read_glb(&b);
 }
 
 fn expect_invalid(object: &SceneMesh, groups: &[SceneGroup], needle: &str) {
@@ -452,7 +452,7 @@ fn size_of_a_5000_triangle_scene() {
     let colors = [BLUE, RED, BLUE, RED, BLUE];
     let groups: Vec<_> = (1..=5).map(|k| grasp(k, colors[k - 1])).collect();
     let b = glb(&object, &groups);
-    let (doc, _, _) = gltf::import_slice(&b).unwrap();
+    let (doc, _) = read_glb(&b);
     assert_eq!(doc.nodes().count(), 2 + 5 * 6);
     let mut by_mesh: HashMap<usize, usize> = HashMap::new();
     for n in doc.nodes() {

@@ -254,7 +254,7 @@ fn plan_exports_a_valid_glb() {
         u32::from_le_bytes(buf[8..12].try_into().unwrap()) as usize,
         buf.len()
     );
-    let (doc, buffers, _) = gltf::import_slice(&buf).unwrap();
+    let (doc, buffers) = crate::common::read_glb(&buf);
     assert!(!buffers.is_empty());
     let names: Vec<String> = doc
         .nodes()
