@@ -499,6 +499,39 @@ pub struct GraspScore {
     pub timing_s: std::collections::BTreeMap<&'static str, f64>,
 }
 
+impl GraspScore {
+    /// Takes the metrics of `other`, the same grasp scored with other metrics, that this score
+    /// lacks, with their timings and any warning not already here.
+    pub fn merge(&mut self, other: GraspScore) {
+        fn fill<T>(a: &mut Option<T>, b: Option<T>) {
+            if a.is_none() {
+                *a = b;
+            }
+        }
+        fill(&mut self.force_closure, other.force_closure);
+        fill(&mut self.force_closure_detail, other.force_closure_detail);
+        fill(&mut self.gravity_resistance, other.gravity_resistance);
+        fill(&mut self.gravity, other.gravity);
+        fill(&mut self.ferrari_canny, other.ferrari_canny);
+        fill(&mut self.ferrari_canny_exact, other.ferrari_canny_exact);
+        fill(
+            &mut self.ferrari_canny_exact_detail,
+            other.ferrari_canny_exact_detail,
+        );
+        fill(&mut self.robust_force_closure, other.robust_force_closure);
+        fill(&mut self.lift_probability, other.lift_probability);
+        fill(&mut self.collision, other.collision);
+        for w in other.warnings {
+            if !self.warnings.contains(&w) {
+                self.warnings.push(w);
+            }
+        }
+        for (k, v) in other.timing_s {
+            self.timing_s.entry(k).or_insert(v);
+        }
+    }
+}
+
 /// Resolves `spec` on `mesh` and scores it: the grasp as given (contacts, contacts and
 /// normals, or a tip pose whose fingers close on the mesh from `opening`, default
 /// `s.default_opening`), then the metrics `s.metrics` of [`score_grasp`]. `index` is copied

@@ -257,6 +257,80 @@ pub fn hold(closure: &PadClosure, p: &LiftParams) -> Hold {
     }
 }
 
+/// The standard normal distribution function, `Φ(x) = (1 + erf(x / √2)) / 2`.
+fn standard_normal_cdf(x: f64) -> f64 {
+    0.5 * (1.0 + libm::erf(x / std::f64::consts::SQRT_2))
+}
+
+/// A first-order estimate of [`lift_probability`] from the unperturbed grasp alone
+/// (dimensionless, in [0, 1]; deterministic): 0 unless the open gripper at `pose` is free, both
+/// pads close, the squeeze settles the object stably and the pads [`hold`] it, and then the
+/// product of
+///
+/// - per pad, `Φ(m_i / σ)`: the chance that a translation error of the pose along one axis
+///   (standard deviation `σ = p.sigma`) leaves the contact on the pad, `m_i` its distance to
+///   the pad's border ([`PadClosure::margins`]);
+/// - `Φ((atan μ − θ) / σ_r)`: the chance that a rotation error (`σ_r = p.rotation_sigma`) keeps
+///   the squeeze inside the friction cones, `θ` the largest angle between the squeeze (the
+///   line between the contacts, and each pad's push) and a contact's inward normal;
+/// - `1 − u`, with `u` the hold's friction use under gravity and the shake set.
+///
+/// It treats the errors as independent and each failure as one-sided, so it is a ranking,
+/// not a probability to report: the planner uses it to choose which candidates get the Monte
+/// Carlo of [`lift_probability`] (one closing per candidate instead of [`LiftParams::SAMPLES`]).
+pub fn nominal_lift(
+    mesh: &Mesh,
+    checker: &CollisionChecker,
+    gripper: &Gripper,
+    pose: &Isometry3<f64>,
+    opening: f64,
+    p: &LiftParams,
+) -> f64 {
+    if checker
+        .collides(&gripper.boxes(opening, 0.0), pose)
+        .is_some()
+    {
+        return 0.0;
+    }
+    let Ok(settled) = close_and_settle(
+        mesh,
+        gripper,
+        pose,
+        opening,
+        p.mu,
+        crate::grasp::PATCH_TOLERANCE,
+        MAX_TURN,
+    ) else {
+        return 0.0;
+    };
+    let closure = settled.closure;
+    let usage = match hold(&closure, p) {
+        Hold::Holds(u) if settled.stable => u,
+        _ => return 0.0,
+    };
+    let [a, b] = closure.contacts();
+    let y = closure.pose.rotation * Vector3::y();
+    let Some(u) = (b.point - a.point).try_normalize(0.0) else {
+        return 0.0;
+    };
+    let angle = |d: Vector3<f64>, n: Vector3<f64>| d.dot(&-n).clamp(-1.0, 1.0).acos();
+    let theta = [
+        angle(u, a.normal),
+        angle(-u, b.normal),
+        angle(y, a.normal),
+        angle(-y, b.normal),
+    ]
+    .into_iter()
+    .fold(0.0, f64::max);
+    let cover: f64 = closure
+        .margins()
+        .iter()
+        .map(|m| standard_normal_cdf(m / p.sigma.max(1e-12)))
+        .product();
+    let cone = standard_normal_cdf((p.mu.atan() - theta) / p.rotation_sigma.max(1e-12));
+    cover * cone * (1.0 - usage).max(0.0)
+}
+
 const SALT: u64 = 0x1F7;
 
 /// Largest turn of the object while the squeeze settles it (rad, about 35°).
@@ -507,6 +581,56 @@ mod tests {
         // Narrower than the box: the open gripper collides.
         let r = lift_probability(&m, &checker, &franka(), &pose, 0.04, &p);
         assert_eq!(r.failures.collision, 64);
+    }
+
+    #[test]
+    fn the_nominal_estimate_follows_the_margins_and_the_outcome() {
+        let (m, pose) = box_and_pose();
+        let checker = CollisionChecker::new(&m, None);
+        let p = params(&m, 0.25);
+        let g = franka();
+        let centred = nominal_lift(&m, &checker, &g, &pose, 0.07, &p);
+        // Centred on a 4 x 6 cm face: both contacts are further than 3 σ (9 mm) from the pad
+        // border and the squeeze runs along the normals, so the estimate is the friction
+        // margin 1 - u alone.
+        let c = close_pads(&m, &g, &pose, 0.07).unwrap();
+        let Hold::Holds(u) = hold(&c, &p) else {
+            panic!("holds");
+        };
+        assert!(
+            c.margins().iter().all(|&x| x > 3.0 * p.sigma),
+            "{:?}",
+            c.margins()
+        );
+        assert!(
+            (centred - (1.0 - u)).abs() < 0.01,
+            "{centred} vs {}",
+            1.0 - u
+        );
+        // Raising the gripper until its pads overhang the box's top edge (z = 6 cm) moves the
+        // contacts toward the pads' border: the estimate falls, and the Monte Carlo agrees.
+        let raised = |dz: f64| Isometry3::translation(0.0, 0.0, dz) * pose;
+        let values: Vec<f64> = (0..=20)
+            .map(|k| nominal_lift(&m, &checker, &g, &raised(0.02 + 0.001 * k as f64), 0.07, &p))
+            .collect();
+        assert!(
+            values.windows(2).all(|w| w[1] <= w[0] + 1e-12),
+            "{values:?}"
+        );
+        let low = values.iter().rposition(|&v| v > 0.0).unwrap();
+        assert!(values[low] < 0.7 * centred, "{values:?}");
+        let mc = |q: &Isometry3<f64>| lift_probability(&m, &checker, &g, q, 0.07, &p).p;
+        let (lo, hi) = (mc(&raised(0.02 + 0.001 * low as f64)), mc(&pose));
+        assert!(lo < hi, "{lo} {hi}");
+        // What the nominal grasp does not survive is 0: pads on nothing, a colliding
+        // gripper, a load beyond friction.
+        let away = Isometry3::translation(0.0, 0.0, 0.2) * pose;
+        assert_eq!(nominal_lift(&m, &checker, &g, &away, 0.07, &p), 0.0);
+        assert_eq!(nominal_lift(&m, &checker, &g, &pose, 0.04, &p), 0.0);
+        assert_eq!(
+            nominal_lift(&m, &checker, &g, &pose, 0.07, &params(&m, 4.0)),
+            0.0
+        );
     }
 
     #[test]

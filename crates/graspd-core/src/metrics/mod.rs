@@ -15,7 +15,8 @@ pub use ferrari_canny_exact::{ferrari_canny_exact, ExactFerrariCanny};
 pub use force_closure::{force_closure, line_test, ClosureFailure, ForceClosure};
 pub use gravity::{gravity_resistance, FingerForce, GravityResistance};
 pub use lift::{
-    hold, lift_probability, lift_successes, Hold, LiftFailures, LiftParams, LiftProbability,
+    hold, lift_probability, lift_successes, nominal_lift, Hold, LiftFailures, LiftParams,
+    LiftProbability,
 };
 pub use robust::{
     robust_force_closure, robust_successes, RobustForceClosure, RobustMode, RobustParams,

@@ -25,12 +25,24 @@ use crate::grasp::{close_and_settle, close_pads, Grasp, NormalsFrom};
 use crate::gripper::CollisionChecker;
 use crate::mechanics::contact::Contact;
 use crate::mesh::Mesh;
-use crate::metrics::{hold, Hold, LiftParams};
+use crate::metrics::{hold, nominal_lift, Hold, LiftParams};
 use crate::score::{score_grasp_by, Metric, ScoreSettings};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
+
+/// Candidates per planned grasp whose lift probability the planner samples: the best by
+/// [`nominal_lift`] (see `Planning::screen`).
+pub const SCREEN_PER_GRASP: usize = 12;
+
+/// At most this many of the screened candidates lie within the NMS distance and angle of one
+/// another.
+pub const SCREEN_PER_CLUSTER: usize = 2;
+
+/// The fewest candidates whose lift probability the planner samples (all of them when there
+/// are fewer).
+pub const SCREEN_MIN: usize = 48;
 
 /// The value of `metric` in `s` oriented so that higher is better (gravity resistance is
 /// negated; force closure is 1 or 0).
@@ -208,9 +220,10 @@ impl Planning<'_> {
             .unzip()
     }
 
-    /// Phase 2: scores every candidate grasp with the primary metric, adaptively for the
-    /// probability metrics (lift probability, robust force closure) when the request allows
-    /// it, with every sample otherwise.
+    /// Phase 2: scores the candidate grasps with the primary metric: for the probability
+    /// metrics (lift probability, robust force closure), when the request allows it,
+    /// adaptively over the [`screen`](Self::screen)ed candidates; every candidate with every
+    /// sample otherwise.
     fn score(&self, grasps: &[Grasp], stats: &mut PlanStats) -> Scores {
         let probability = matches!(
             self.req.metric,
@@ -282,12 +295,75 @@ impl Planning<'_> {
         }
     }
 
-    /// The primary probability metric by adaptive Monte Carlo (the `4 * top` best, at least
-    /// 16, get every sample; see [`adaptive::adaptive_scores`]); counts the samples in
-    /// `stats.samples_used`.
+    /// The candidates the primary probability metric's Monte Carlo samples, best first, with
+    /// each candidate's screen value. For lift probability, [`nominal_lift`] (one pad closing
+    /// at the candidate's pose, against the Monte Carlo's [`LiftParams::samples`]) screens
+    /// every candidate and the best [`SCREEN_PER_GRASP`]` * top` (at least [`SCREEN_MIN`];
+    /// ties by lower index) go on; for robust force closure every candidate goes on (value 1).
+    fn screen(&self, grasps: &[Grasp]) -> (Vec<usize>, Vec<f64>) {
+        let req = self.req;
+        if req.metric != Metric::LiftProbability {
+            return ((0..grasps.len()).collect(), vec![1.0; grasps.len()]);
+        }
+        let checker = self.checker();
+        let values: Vec<f64> = grasps
+            .par_iter()
+            .enumerate()
+            .map(|(i, g)| {
+                if self.cancelled() {
+                    return 0.0;
+                }
+                let p = self.settings(i).lift_params(self.mesh, &req.gripper);
+                nominal_lift(
+                    self.mesh,
+                    &checker,
+                    &req.gripper,
+                    &g.tip_pose,
+                    g.opening,
+                    &p,
+                )
+            })
+            .collect();
+        let mut order: Vec<usize> = (0..grasps.len()).collect();
+        order.sort_by(|&a, &b| values[b].total_cmp(&values[a]).then(a.cmp(&b)));
+        // Best first, at most SCREEN_PER_CLUSTER of the candidates that non-maximum
+        // suppression would take for one grasp: the search keeps one of them.
+        let want = (SCREEN_PER_GRASP * req.top).max(SCREEN_MIN);
+        let mut chosen: Vec<usize> = Vec::with_capacity(want);
+        for &i in &order {
+            if chosen.len() >= want {
+                break;
+            }
+            let c = &grasps[i].contacts;
+            let alike = chosen
+                .iter()
+                .filter(|&&j| same_grasp(&grasps[j].contacts, c, req.nms_distance, req.nms_angle))
+                .count();
+            if alike < SCREEN_PER_CLUSTER {
+                chosen.push(i);
+            }
+        }
+        (chosen, values)
+    }
+
+    /// The primary probability metric by adaptive Monte Carlo over the [`screen`]ed
+    /// candidates (the `4 * top` best, at least 16, get every sample; see
+    /// [`adaptive::adaptive_scores`]); counts the samples in `stats.samples_used`. A candidate
+    /// the screen left out gets a provisional value below any sampled one (its screen value
+    /// over twice the sample count) and is scored in full only if the approach search reaches
+    /// it; one whose screen value is 0 (its nominal grasp does not hold) is not planned.
+    ///
+    /// [`screen`]: Self::screen
     fn score_adaptive(&self, grasps: &[Grasp], stats: &mut PlanStats) -> Scores {
         let req = self.req;
-        let total = grasps.len();
+        let (chosen, screen) = self.screen(grasps);
+        if self.cancelled() {
+            return Scores {
+                values: vec![None; grasps.len()],
+                complete: vec![true; grasps.len()],
+            };
+        }
+        let total = chosen.len();
         let samples = self.samples();
         let keep = (4 * req.top).max(16);
         let progress = |drawn: usize| {
@@ -298,10 +374,11 @@ impl Planning<'_> {
             );
         };
         let checker = self.checker();
-        let successes = |i: usize, chunks: std::ops::Range<usize>| {
+        let successes = |j: usize, chunks: std::ops::Range<usize>| {
+            let i = chosen[j];
             self.successes(&checker, &grasps[i], i, chunks)
         };
-        match adaptive::adaptive_scores(
+        let Some(sampled) = adaptive::adaptive_scores(
             total,
             samples,
             self.chunk(),
@@ -309,19 +386,21 @@ impl Planning<'_> {
             self.cancel,
             &progress,
             &successes,
-        ) {
-            Some(v) => {
-                stats.samples_used = v.iter().map(|x| x.1).sum();
-                Scores {
-                    complete: v.iter().map(|x| x.1 >= samples).collect(),
-                    values: v.into_iter().map(|x| Some(x.0)).collect(),
-                }
-            }
-            None => Scores {
-                values: vec![None; total],
-                complete: vec![true; total],
-            },
+        ) else {
+            return Scores {
+                values: vec![None; grasps.len()],
+                complete: vec![true; grasps.len()],
+            };
+        };
+        stats.samples_used = sampled.iter().map(|x| x.1).sum();
+        let provisional = |v: f64| v / (2.0 * samples.max(1) as f64);
+        let mut values: Vec<Option<f64>> = screen.iter().map(|&v| Some(provisional(v))).collect();
+        let mut complete: Vec<bool> = screen.iter().map(|&v| v <= 0.0).collect();
+        for (&i, (p, n)) in chosen.iter().zip(sampled) {
+            values[i] = Some(p);
+            complete[i] = n >= samples;
         }
+        Scores { values, complete }
     }
 
     /// The primary metric of every candidate in parallel, candidate `i` with seed
@@ -359,12 +438,14 @@ impl Planning<'_> {
         CollisionChecker::new(self.mesh, self.req.support_plane.resolve(self.mesh, &up))
     }
 
-    /// Phase 3: the scored candidates that [`qualify`](qualifies), as (index, score) in
-    /// candidate order; counts `stats.scored` and `stats.in_force_closure`.
+    /// Phase 3: the scored candidates that [`qualify`](qualifies), and those with a partial
+    /// score that are [`closed`] (their full score is taken when the search reaches them), as
+    /// (index, score) in candidate order; counts `stats.scored` and `stats.in_force_closure`.
     fn rank(
         &self,
         cands: &[[Contact; 2]],
         scores: &[Option<f64>],
+        complete: &[bool],
         stats: &mut PlanStats,
     ) -> Vec<(usize, f64)> {
         let mut order: Vec<(usize, f64)> = scores
@@ -377,7 +458,9 @@ impl Planning<'_> {
             .iter()
             .filter(|c| crate::metrics::line_test(c, self.req.score.mu).in_closure)
             .count();
-        order.retain(|(_, v)| qualifies(self.req, *v));
+        order.retain(|&(i, v)| {
+            qualifies(self.req, v) || (!complete[i] && closed(self.req.metric, v))
+        });
         order
     }
 
@@ -390,7 +473,9 @@ impl Planning<'_> {
     /// final score). One whose pad contacts fail force closure or the gravity check is dropped
     /// (kept and flagged with `include_failing`); one whose final score is below the best
     /// remaining queued score goes back in the queue with it, so the grasps come out in the
-    /// order of their final scores. Each is reported once the order is fixed.
+    /// order of their final scores. The reported metrics beyond the ranking metric and force
+    /// closure are computed for the chosen grasps at the end, in parallel. Each grasp is
+    /// reported once the order is fixed.
     fn search(
         &self,
         cands: &[[Contact; 2]],
@@ -410,23 +495,32 @@ impl Planning<'_> {
         };
         let checker = self.checker();
         let ranked = order.len();
-        let mut accepted: Vec<PlannedGrasp> = Vec::new();
+        let mut accepted: Vec<(PlannedGrasp, Grasp)> = Vec::new();
         let mut accepted_contacts: Vec<[Contact; 2]> = Vec::new();
-        // Candidates already closed at their pose: their planned grasp, by candidate index.
-        let mut finals: std::collections::HashMap<usize, PlannedGrasp> = Default::default();
+        // Candidates already closed at their pose: their planned grasp and its pad grasp, by
+        // candidate index.
+        let mut finals: std::collections::HashMap<usize, (PlannedGrasp, Grasp)> =
+            Default::default();
         let mut queue: std::collections::BinaryHeap<Ranked> =
             order.into_iter().map(|(i, v)| Ranked(v, i)).collect();
-        let mut metrics = req.score.metrics.clone();
-        for m in [req.metric, Metric::ForceClosure] {
-            if !metrics.contains(&m) {
-                metrics.push(m);
-            }
+        // What decides a grasp (its final score and force closure) is computed in the loop;
+        // the other metrics reported are computed once the grasps are chosen, in parallel.
+        let mut decide = vec![req.metric];
+        if req.metric != Metric::ForceClosure {
+            decide.push(Metric::ForceClosure);
         }
+        let report: Vec<Metric> = req
+            .score
+            .metrics
+            .iter()
+            .copied()
+            .filter(|m| !decide.contains(m))
+            .collect();
         while let Some(Ranked(_, i)) = queue.pop() {
             if accepted.len() >= req.top || self.cancelled() {
                 break;
             }
-            if let Some(planned) = finals.remove(&i) {
+            if let Some((planned, grasp)) = finals.remove(&i) {
                 let pads = [0, 1].map(|k| contact_of(&planned, k));
                 if accepted_contacts
                     .iter()
@@ -436,7 +530,7 @@ impl Planning<'_> {
                     continue;
                 }
                 accepted_contacts.push(pads);
-                accepted.push(planned);
+                accepted.push((planned, grasp));
                 continue;
             }
             if !complete[i] {
@@ -507,7 +601,7 @@ impl Planning<'_> {
                 warnings: Vec::new(),
             };
             let mut s = self.settings(i);
-            s.metrics = metrics.clone();
+            s.metrics = decide.clone();
             let mut scored = score_grasp_by(mesh, &grasp, i, &s, &req.gripper);
             let still = LiftParams {
                 shake_acceleration: 0.0,
@@ -530,9 +624,19 @@ impl Planning<'_> {
             let mut planned = PlannedGrasp::new(0, i, final_score, &grasp, approach, scored);
             planned.failed_checks = failed;
             planned.pad_faces = closure.pads.map(|p| p.face_y);
-            finals.insert(i, planned);
+            finals.insert(i, (planned, grasp));
             queue.push(Ranked(final_score, i));
         }
+        // The reported metrics beyond the deciding ones, for the chosen grasps.
+        if !report.is_empty() && !self.cancelled() {
+            accepted.par_iter_mut().for_each(|(planned, grasp)| {
+                let mut s = self.settings(planned.candidate);
+                s.metrics = report.clone();
+                let rest = score_grasp_by(mesh, grasp, planned.candidate, &s, &req.gripper);
+                planned.metrics.merge(rest);
+            });
+        }
+        let mut accepted: Vec<PlannedGrasp> = accepted.into_iter().map(|(p, _)| p).collect();
         // The queue hands out final scores in order except where a later candidate's final
         // score rose above its queued estimate: sort (stable; ties by candidate index).
         accepted.sort_by(|a, b| {
@@ -674,7 +778,7 @@ pub fn plan(
         return finish(Vec::new(), EmptyReason::Cancelled, stats);
     }
 
-    let order = run.rank(&cands, &scores.values, &mut stats);
+    let order = run.rank(&cands, &scores.values, &scores.complete, &mut stats);
     if order.is_empty() {
         return finish(Vec::new(), EmptyReason::NoneInForceClosure, stats);
     }

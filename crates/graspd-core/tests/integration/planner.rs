@@ -552,3 +552,52 @@ fn plans_are_ranked_by_final_score_and_progress_stays_within_totals() {
         "the stream carries the result's grasps in rank order"
     );
 }
+
+#[test]
+fn lift_ranked_plans_sample_the_screened_candidates_and_report_what_rescoring_gives() {
+    let mesh = pawn_mesh();
+    let mut req = request(300);
+    req.metric = Metric::LiftProbability;
+    let screened = run(&mesh, &req);
+    assert!(!screened.grasps.is_empty(), "{:?}", screened.reason);
+    // The screen passes max(12 K, 48) = 48 candidates to the Monte Carlo; the search completes
+    // any other it reaches.
+    let samples = req.score.lift.samples;
+    assert!(
+        screened.stats.samples_used <= 48 * samples,
+        "{:?}",
+        screened.stats
+    );
+    // Scoring every candidate with every sample finds grasps no better than the screen's
+    // beyond their 95 % intervals.
+    req.adaptive = false;
+    let full = run(&mesh, &req);
+    let best = |r: &PlanResult| r.grasps[0].metrics.lift_probability.clone().unwrap();
+    let (s, f) = (best(&screened), best(&full));
+    assert!(s.ci95[1] >= f.ci95[0], "screened {s:?} vs full {f:?}");
+    // Each grasp's metrics are those of its pads scored again, with its candidate's seed.
+    for g in &screened.grasps {
+        let grasp = graspd_core::grasp::Grasp {
+            contacts: [0, 1].map(|k| {
+                graspd_core::mechanics::contact::Contact::new(
+                    Point3::from(g.contacts[k]),
+                    Vector3::from(g.normals[k]),
+                )
+            }),
+            tip_pose: graspd_core::grasp::pose_from_matrix(&g.tip_pose).unwrap(),
+            opening: g.opening,
+            normals_from: graspd_core::grasp::NormalsFrom::ClosingFingers,
+            warnings: Vec::new(),
+        };
+        let mut s = req.score.clone();
+        s.seed = req.seed.wrapping_add(g.candidate as u64);
+        s.support_plane = req.support_plane.clone();
+        s.metrics.push(Metric::LiftProbability);
+        let again =
+            graspd_core::score::score_grasp_by(&mesh, &grasp, g.candidate, &s, &req.gripper);
+        assert_eq!(again.lift_probability, g.metrics.lift_probability);
+        assert_eq!(again.robust_force_closure, g.metrics.robust_force_closure);
+        assert_eq!(again.gravity_resistance, g.metrics.gravity_resistance);
+        assert_eq!(again.force_closure, g.metrics.force_closure);
+    }
+}
