@@ -114,6 +114,9 @@ pub enum ServerError {
     /// The TLS files are unusable.
     #[error("{0}")]
     Tls(String),
+    /// An API key is blank.
+    #[error("{0}")]
+    ApiKey(#[from] crate::middleware::auth::BlankApiKey),
     /// A transport failed while serving.
     #[error("server: {0}")]
     Serve(String),
@@ -158,11 +161,18 @@ pub async fn start(config: ServerConfig) -> Result<Running, ServerError> {
     start_with(config, OpsConfig::default()).await
 }
 
-/// Starts the server: opens the store, binds both listeners, preloads, then serves.
+/// Starts the server: checks the API keys, opens the store, binds both listeners, preloads,
+/// then serves.
+///
+/// # Errors
+/// [`ServerError`]: a blank API key, unusable TLS files, a store that cannot be opened, an
+/// address that cannot be bound, a preloaded mesh that fails.
 pub async fn start_with(
     config: ServerConfig,
     ops_config: OpsConfig,
 ) -> Result<Running, ServerError> {
+    // A blank key is refused before anything is opened or bound.
+    let keys = ApiKeys::new(&ops_config.api_keys)?;
     let tls: Option<TlsAcceptors> = match &ops_config.tls {
         Some(files) => Some(crate::middleware::tls::acceptors(files).map_err(ServerError::Tls)?),
         None => None,
@@ -200,7 +210,7 @@ pub async fn start_with(
     }
     let ops = Ops {
         requests: service.telemetry().requests.clone(),
-        keys: ApiKeys::new(&ops_config.api_keys),
+        keys,
         drain: Default::default(),
         errors: crate::middleware::ErrorRenderers {
             http: crate::rest::problem::render,
@@ -208,7 +218,12 @@ pub async fn start_with(
         },
     };
     if ops.keys.enabled() {
-        tracing::info!(keys = ops_config.api_keys.len(), "API keys required");
+        tracing::info!(
+            keys = ops_config.api_keys.len(),
+            "authentication on: API keys required"
+        );
+    } else {
+        tracing::info!("authentication off: no API key configured");
     }
     let (shutdown, rx) = tokio::sync::watch::channel(false);
     let signal = |mut rx: tokio::sync::watch::Receiver<bool>| async move {

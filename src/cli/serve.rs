@@ -96,7 +96,8 @@ pub struct Args {
     pub log_format: LogFormat,
     /// Accepted API key (repeat for several; GRASPD_API_KEY takes a comma-separated list).
     /// Every request must then send `Authorization: Bearer KEY`, except /healthz, /readyz,
-    /// /metrics and the gRPC health service. Default: none (no auth).
+    /// /metrics and the gRPC health service. Default: none (no auth). An empty or blank key
+    /// (`--api-key ""`, `GRASPD_API_KEY=""`, `",,"` or `" "`) is refused at start-up.
     #[arg(
         long = "api-key",
         value_name = "KEY",
@@ -194,6 +195,16 @@ pub fn run(a: Args) -> Result<(), CliError> {
             .with_span_list(false)
             .try_init(),
     };
+    // clap reads a GRASPD_API_KEY that is set but empty as no key at all: its operator meant a
+    // key, so it is refused like a blank one rather than starting an open server.
+    if a.api_keys.is_empty() && std::env::var_os("GRASPD_API_KEY").is_some() {
+        return Err(graspd::middleware::auth::BlankApiKey {
+            position: 1,
+            count: 1,
+        }
+        .to_string()
+        .into());
+    }
     let preload = Some(a.preload.clone()).filter(|_| !a.no_preload);
     if let Some(p) = &preload {
         if !p.is_dir() {

@@ -24,16 +24,43 @@ impl std::fmt::Debug for ApiKeys {
     }
 }
 
+/// An API key that is empty or only whitespace: accepting it would leave the server open to
+/// anyone who sends an empty bearer token, and ignoring it would silently start a server
+/// without authentication that its operator meant to protect.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "API key {position} of {count} is empty or blank (from --api-key or GRASPD_API_KEY, a \
+     comma-separated list): give every key at least one visible character, or no key at all \
+     for a server without authentication"
+)]
+pub struct BlankApiKey {
+    /// The key's position in the list, from 1.
+    pub position: usize,
+    /// How many keys the list has.
+    pub count: usize,
+}
+
 impl ApiKeys {
-    /// The keys (empty strings are ignored).
-    pub fn new<S: AsRef<str>>(keys: impl IntoIterator<Item = S>) -> Self {
-        Self(Arc::new(
-            keys.into_iter()
-                .map(|k| k.as_ref().trim().to_string())
-                .filter(|k| !k.is_empty())
+    /// The keys, with surrounding whitespace removed; none at all turns auth off.
+    ///
+    /// # Errors
+    /// [`BlankApiKey`] for a key that is empty or whitespace.
+    pub fn new<S: AsRef<str>>(keys: impl IntoIterator<Item = S>) -> Result<Self, BlankApiKey> {
+        let keys: Vec<String> = keys
+            .into_iter()
+            .map(|k| k.as_ref().trim().to_string())
+            .collect();
+        if let Some(i) = keys.iter().position(|k| k.is_empty()) {
+            return Err(BlankApiKey {
+                position: i + 1,
+                count: keys.len(),
+            });
+        }
+        Ok(Self(Arc::new(
+            keys.iter()
                 .map(|k| *blake3::hash(k.as_bytes()).as_bytes())
                 .collect(),
-        ))
+        )))
     }
 
     /// Whether auth is on.
@@ -92,9 +119,10 @@ mod tests {
 
     #[test]
     fn bearer_tokens() {
-        let off = ApiKeys::new(Vec::<String>::new());
+        let off = ApiKeys::new(Vec::<String>::new()).unwrap();
+        assert!(!off.enabled());
         assert!(off.check(&HeaderMap::new()).is_ok());
-        let keys = ApiKeys::new(["alpha", "beta", ""]);
+        let keys = ApiKeys::new(["alpha", " beta "]).unwrap();
         assert!(keys.enabled());
         let with = |v: &'static str| {
             let mut h = HeaderMap::new();
@@ -109,5 +137,26 @@ mod tests {
         assert!(keys.check(&HeaderMap::new()).is_err());
         assert!(exempt("/healthz") && exempt("/grpc.health.v1.Health/Check"));
         assert!(!exempt("/v1/meshes") && !exempt("/openapi.json"));
+    }
+
+    #[test]
+    fn a_blank_key_is_refused_not_ignored() {
+        for (keys, position) in [
+            (vec![""], 1),
+            (vec!["", "", ""], 1),
+            (vec![" "], 1),
+            (vec!["alpha", "\t"], 2),
+        ] {
+            let e = ApiKeys::new(&keys).unwrap_err();
+            assert_eq!(
+                e,
+                BlankApiKey {
+                    position,
+                    count: keys.len()
+                },
+                "{keys:?}"
+            );
+            assert!(e.to_string().contains("empty or blank"), "{e}");
+        }
     }
 }

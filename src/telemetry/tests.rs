@@ -278,7 +278,7 @@ async fn counters_move_with_events_and_every_family_is_exposed() {
     let t = service.telemetry().clone();
     let ops = Ops {
         requests: t.requests.clone(),
-        keys: ApiKeys::new(Vec::<String>::new()),
+        keys: ApiKeys::default(),
         drain: Default::default(),
         errors: ErrorRenderers {
             http: crate::rest::problem::render,

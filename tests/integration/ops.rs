@@ -400,3 +400,100 @@ fn sigterm_during_a_streamed_plan_exits_zero_within_the_grace() {
         assert_eq!(events.last().unwrap()["event"], "summary", "{all}");
     }
 }
+
+/// Runs `graspd serve` with `args` and `GRASPD_API_KEY` set to `env` (unset for `None`) and
+/// returns its exit code and standard error, killing it (and failing) if it is still running
+/// after 30 s: a server that starts despite a blank key would otherwise never return.
+fn serve_exit(args: &[&str], env: Option<&str>) -> (Option<i32>, String) {
+    use std::io::Read;
+    let store = tempfile::tempdir().unwrap();
+    let mut c = ServerProcess::command(store.path());
+    c.arg("--no-preload")
+        .args(args)
+        .env_remove("GRASPD_API_KEY")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped());
+    if let Some(v) = env {
+        c.env("GRASPD_API_KEY", v);
+    }
+    let mut child = c.spawn().unwrap();
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if t0.elapsed() > Duration::from_secs(30) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("graspd serve {args:?} with GRASPD_API_KEY={env:?} started instead of refusing");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    (status.code(), err)
+}
+
+#[test]
+fn a_blank_api_key_is_refused_at_start_up() {
+    let cases: [(&[&str], Option<&str>); 6] = [
+        (&["--api-key", ""], None),
+        (&["--api-key", "  "], None),
+        (&["--api-key", "good", "--api-key", ""], None),
+        (&[], Some("")),
+        (&[], Some(",,")),
+        (&[], Some(" ")),
+    ];
+    for (args, env) in cases {
+        let (code, err) = serve_exit(args, env);
+        assert_eq!(code, Some(2), "{args:?} {env:?}: {err}");
+        assert!(
+            err.contains("empty or blank") && err.contains("GRASPD_API_KEY"),
+            "{args:?} {env:?}: {err}"
+        );
+    }
+}
+
+#[test]
+fn start_up_logs_whether_authentication_is_on_and_never_the_key() {
+    use std::io::{BufRead, BufReader, Read};
+    for (args, on) in [(&["--api-key", "s3cr3t-k3y"][..], true), (&[][..], false)] {
+        let store = tempfile::tempdir().unwrap();
+        let mut child = ServerProcess::command(store.path())
+            .arg("--no-preload")
+            .args(args)
+            .env_remove("GRASPD_API_KEY")
+            .env("GRASPD_LOG", "info")
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // The listening line comes after the start-up logs.
+        let mut line = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        assert!(line.contains("listening"), "{line}");
+        let _ = child.kill();
+        let _ = child.wait();
+        let mut err = String::new();
+        child
+            .stderr
+            .take()
+            .unwrap()
+            .read_to_string(&mut err)
+            .unwrap();
+        let want = if on {
+            "authentication on"
+        } else {
+            "authentication off"
+        };
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert!(!err.contains("s3cr3t-k3y"), "the key is logged: {err}");
+    }
+}
