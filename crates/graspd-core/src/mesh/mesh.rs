@@ -13,8 +13,9 @@ use super::repair::{flush_tiny, repair, RepairOptions};
 use super::report::{thousands, units_warning, BoundingBox, MeshReport};
 use super::topology::EdgeTable;
 
-/// A repaired triangle mesh in metres: welded, without degenerate or duplicate triangles,
-/// consistently oriented with outward normals (where the surface allows), with a BVH for
+/// A repaired triangle mesh in metres: welded, without degenerate (repeated-vertex) or duplicate
+/// triangles (slivers of three collinear vertices stay: they close T-junctions), consistently
+/// oriented with outward normals (where the surface allows), with a BVH for
 /// queries, per-triangle normals and areas, mass properties and a [`MeshReport`].
 ///
 /// Immutable, `Send + Sync`; share it with `Arc<Mesh>`.
@@ -145,7 +146,18 @@ impl Mesh {
                     .unwrap_or_else(Point3::origin)
             };
             let cross = (p(1) - p(0)).cross(&(p(2) - p(0)));
+            // A sliver (three collinear vertices, up to rounding: height below 1e-12 of its
+            // longest edge) has no area and no normal; it is never sampled.
+            let longest2 = [(0, 1), (1, 2), (2, 0)]
+                .iter()
+                .map(|&(i, j)| (p(j) - p(i)).norm_squared())
+                .fold(0.0, f64::max);
             let twice_area = cross.norm();
+            let twice_area = if twice_area > 1e-12 * longest2 {
+                twice_area
+            } else {
+                0.0
+            };
             normals.push(if twice_area > 0.0 {
                 cross / twice_area
             } else {
@@ -324,7 +336,8 @@ impl Mesh {
         self.areas.get(i as usize).copied()
     }
 
-    /// Unit outward normals of all triangles, indexed like [`Mesh::triangles`].
+    /// Unit outward normals of all triangles, indexed like [`Mesh::triangles`]; zero for a
+    /// sliver (three collinear vertices, kept to close a T-junction).
     pub fn triangle_normals(&self) -> &[Vector3<f64>] {
         &self.normals
     }

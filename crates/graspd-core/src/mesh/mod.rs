@@ -2,7 +2,7 @@
 //!
 //! * [`load_bytes`] / [`load_path`] read a file into a [`RawMesh`] in metres, with typed
 //!   [`MeshError`]s and resource caps ([`MeshLimits`]).
-//! * [`Mesh::from_raw`] welds, drops degenerate and duplicate triangles and orients faces
+//! * [`Mesh::from_raw`] welds, drops degenerate (repeated-vertex) and duplicate triangles and orients faces
 //!   outward ([`RepairOptions`]), then builds a BVH, normals, areas, mass properties and a
 //!   [`MeshReport`].
 //! * [`Mesh`] answers closest-point, ray, segment and inside queries and samples its surface.

@@ -1,5 +1,9 @@
 //! Turning a [`RawMesh`] into a clean triangle list: validation, welding, removal of
-//! degenerate and duplicate triangles, unreferenced-vertex compaction and orientation.
+//! degenerate (a vertex repeated after welding) and duplicate triangles, unreferenced-vertex
+//! compaction and orientation. Triangles of three distinct collinear vertices (slivers) are
+//! not dropped: they close T-junctions. Where the junction's long edge has one other triangle,
+//! that triangle is split at the junction instead (the same surface) and the sliver goes; any
+//! other sliver is kept.
 
 use nalgebra::Point3;
 
@@ -14,11 +18,12 @@ use super::weld;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RepairOptions {
     /// Weld tolerance as a fraction of the bounding-box diagonal (default 1e-9). Vertices
-    /// closer than this are merged; triangles whose smallest height is below it are dropped
-    /// as degenerate.
+    /// closer than this are merged; triangles whose vertices then repeat are dropped as
+    /// degenerate, and those whose smallest height is below it are kept as slivers (no
+    /// normal, never sampled).
     pub relative_weld_tolerance: f64,
     /// Absolute weld tolerance in metres; overrides `relative_weld_tolerance` when set.
-    /// `Some(0.0)` welds only bit-identical positions and drops only exactly-zero-area triangles.
+    /// `Some(0.0)` welds only bit-identical positions.
     pub absolute_weld_tolerance: Option<f64>,
     /// Orient faces consistently and outward (default true). When false the input winding is
     /// kept as it is.
@@ -110,25 +115,33 @@ pub(crate) fn repair(raw: RawMesh, opts: &RepairOptions) -> Result<Repaired, Mes
     drop(vertices);
     let merged = input_vertices - welded.vertices.len();
 
-    // Remap; drop degenerate and duplicate triangles.
+    // Remap; drop the triangles whose vertices repeat after welding, and duplicates. A
+    // triangle of three distinct vertices is not dropped even when it has no area (collinear
+    // vertices): such slivers close T-junctions in exported meshes, and dropping one opens
+    // its edges. Each is replaced by a split of the triangle across the junction where it
+    // can be; one that stays has no normal and is never sampled (`Mesh::triangle_normals`).
     let input_triangles = triangles.len();
     let mut kept: Vec<[u32; 3]> = Vec::with_capacity(triangles.len());
     let mut degenerate = 0usize;
+    let mut flat = 0usize;
     for tri in &triangles {
         let t = [
             welded.remap[tri[0] as usize],
             welded.remap[tri[1] as usize],
             welded.remap[tri[2] as usize],
         ];
-        if is_degenerate(&welded.vertices, t, tol) {
+        if repeats(t) {
             degenerate += 1;
         } else {
+            flat += usize::from(is_sliver(&welded.vertices, t, tol));
             kept.push(t);
         }
     }
     drop(triangles);
+    let healed = split_t_junctions(&welded.vertices, &mut kept, tol);
+    flat -= healed;
     let dd = dedup::dedup(&mut kept);
-    if kept.is_empty() {
+    if kept.iter().all(|&t| is_sliver(&welded.vertices, t, tol)) {
         return Err(MeshError::AllDegenerate {
             dropped: input_triangles,
         });
@@ -155,8 +168,20 @@ pub(crate) fn repair(raw: RawMesh, opts: &RepairOptions) -> Result<Repaired, Mes
     }
     if degenerate > 0 {
         warnings.push(format!(
-            "dropped {} (repeated vertex or zero area)",
+            "dropped {} (a vertex repeated after welding)",
             plural(degenerate, "degenerate triangle", "degenerate triangles")
+        ));
+    }
+    if healed > 0 {
+        warnings.push(format!(
+            "closed {} by splitting the triangle across each (instead of a zero-area sliver)",
+            plural(healed, "T-junction", "T-junctions")
+        ));
+    }
+    if flat > 0 {
+        warnings.push(format!(
+            "kept {} with three distinct collinear vertices (no area: they close T-junctions; not sampled, no normal)",
+            plural(flat, "sliver triangle", "sliver triangles")
         ));
     }
     if dd.duplicates > 0 {
@@ -223,11 +248,90 @@ pub(crate) fn flush_tiny(vertices: &mut [Point3<f64>]) {
     }
 }
 
-/// Repeated index, or smallest height (twice the area over the longest edge) at most `tol`.
-fn is_degenerate(vertices: &[Point3<f64>], t: [u32; 3], tol: f64) -> bool {
-    if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
-        return true;
+/// Heals the T-junctions that slivers close: for a sliver `(a, b, c)` (three distinct
+/// collinear vertices, `b` between `a` and `c`) whose long edge `a–c` is shared by exactly one
+/// other triangle, that triangle is split at `b` (the same surface, its winding kept) and the
+/// sliver is removed, so every edge is shared by two triangles that have area (exact normals,
+/// pseudo-normals and inside tests at the junction). Repeats while a split makes another
+/// sliver healable (at most 8 passes); the others stay. Returns how many slivers it removed.
+fn split_t_junctions(vertices: &[Point3<f64>], tris: &mut Vec<[u32; 3]>, tol: f64) -> usize {
+    use std::collections::HashMap;
+    let edge = |a: u32, b: u32| (a.min(b), a.max(b));
+    let mut healed = 0;
+    for _ in 0..8 {
+        let slivers: Vec<usize> = (0..tris.len())
+            .filter(|&i| is_sliver(vertices, tris[i], tol))
+            .collect();
+        if slivers.is_empty() {
+            break;
+        }
+        let mut by_edge: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+        for (i, t) in tris.iter().enumerate() {
+            for k in 0..3 {
+                by_edge
+                    .entry(edge(t[k], t[(k + 1) % 3]))
+                    .or_default()
+                    .push(i);
+            }
+        }
+        let mut touched = vec![false; tris.len()];
+        let mut removed = vec![false; tris.len()];
+        let mut added = Vec::new();
+        for &s in &slivers {
+            let t = tris[s];
+            let len = |k: usize| match (
+                vertices.get(t[(k + 1) % 3] as usize),
+                vertices.get(t[(k + 2) % 3] as usize),
+            ) {
+                (Some(p), Some(q)) => (q - p).norm(),
+                _ => 0.0,
+            };
+            // The middle vertex is the one opposite the longest edge.
+            let m = (0..3)
+                .max_by(|&x, &y| len(x).total_cmp(&len(y)))
+                .unwrap_or(0);
+            let (b, a, c) = (t[m], t[(m + 1) % 3], t[(m + 2) % 3]);
+            let others: Vec<usize> = by_edge
+                .get(&edge(a, c))
+                .map(|v| v.iter().copied().filter(|&i| i != s).collect())
+                .unwrap_or_default();
+            let [o] = others[..] else { continue };
+            if touched[o] || touched[s] || is_sliver(vertices, tris[o], tol) {
+                continue;
+            }
+            let u = tris[o];
+            let Some(k) = (0..3).find(|&k| edge(u[k], u[(k + 1) % 3]) == edge(a, c)) else {
+                continue;
+            };
+            let (p, q, r) = (u[k], u[(k + 1) % 3], u[(k + 2) % 3]);
+            tris[o] = [p, b, r];
+            added.push([b, q, r]);
+            touched[o] = true;
+            touched[s] = true;
+            removed[s] = true;
+            healed += 1;
+        }
+        if added.is_empty() {
+            break;
+        }
+        let mut i = 0;
+        tris.retain(|_| {
+            i += 1;
+            !removed[i - 1]
+        });
+        tris.extend(added);
     }
+    healed
+}
+
+/// Whether a vertex index repeats.
+fn repeats(t: [u32; 3]) -> bool {
+    t[0] == t[1] || t[1] == t[2] || t[0] == t[2]
+}
+
+/// Whether the triangle has no area to speak of: its smallest height (twice the area over
+/// the longest edge) at most `tol`, or a vertex missing.
+fn is_sliver(vertices: &[Point3<f64>], t: [u32; 3], tol: f64) -> bool {
     let (Some(a), Some(b), Some(c)) = (
         vertices.get(t[0] as usize),
         vertices.get(t[1] as usize),

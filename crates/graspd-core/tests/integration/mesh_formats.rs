@@ -916,3 +916,92 @@ fn load_path_reads_files_and_reports_io_errors() {
         })
     ));
 }
+
+/// `tests/data/carton.obj`: a 7 x 7 x 19 cm box whose top face is split at two edge midpoints
+/// while the sides keep the whole edges, the T-junctions closed by two zero-area triangles of
+/// three distinct collinear vertices (a 242-triangle low-poly carton STL has seven).
+#[test]
+fn collinear_slivers_that_close_t_junctions_keep_the_mesh_closed() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/carton.obj");
+    let m = Mesh::load_path(&path, &LoadOptions::default()).unwrap();
+    let r = m.report();
+    // Nothing opened: each sliver is replaced by a split of the side triangle across its
+    // junction (16 triangles still), closed, the box's exact volume and area.
+    assert_eq!(r.triangles, 16, "{:?}", r.warnings);
+    assert!(r.watertight, "{:?}", r.warnings);
+    let (w, h) = (0.07, 0.19);
+    assert!((r.volume - w * w * h).abs() < 1e-15, "{}", r.volume);
+    assert!(
+        (r.area - (2.0 * w * w + 4.0 * w * h)).abs() < 1e-15,
+        "{}",
+        r.area
+    );
+    assert!(
+        r.warnings
+            .iter()
+            .any(|x| x.contains("closed 2 T-junctions")),
+        "{:?}",
+        r.warnings
+    );
+    assert!(
+        !r.warnings
+            .iter()
+            .any(|x| x.contains("not watertight") || x.contains("approximate")),
+        "{:?}",
+        r.warnings
+    );
+    // Every triangle has area and faces out of the box.
+    let centre = Vector3::new(w / 2.0, w / 2.0, h / 2.0);
+    for (i, (t, n)) in m.triangles().iter().zip(m.triangle_normals()).enumerate() {
+        assert!(m.triangle_area(i as u32).unwrap() > 0.0, "{t:?}");
+        let c = m.vertices()[t[0] as usize].coords - centre;
+        assert!(
+            (n.norm() - 1.0).abs() < 1e-12 && n.dot(&c) > 0.0,
+            "{t:?} {n:?}"
+        );
+    }
+    // Queries along the sliver edges: inside just below the top edge, outside just above,
+    // and the surface point nearest a point above the edge has a unit normal.
+    for p in [Point3::new(w / 2.0, w, h), Point3::new(w, w / 4.0, h)] {
+        let towards = Vector3::new(w / 2.0, w / 2.0, h / 2.0) - p.coords;
+        let inside = p + towards.normalize() * 1e-4;
+        assert!(m.contains_point(&inside), "{inside:?}");
+        let above = p + Vector3::new(0.0, 0.0, 1e-3);
+        assert!(!m.contains_point(&above), "{above:?}");
+        let q = m.closest_point(&above);
+        assert!((q.distance - 1e-3).abs() < 1e-9, "{q:?}");
+        assert!((q.normal.norm() - 1.0).abs() < 1e-12, "{q:?}");
+    }
+    // Samples never land on a sliver.
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(7);
+    for _ in 0..2000 {
+        let (_, n, t) = m.sample_surface(&mut rng);
+        assert!(m.triangle_area(t).unwrap() > 0.0 && (n.norm() - 1.0).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn a_sliver_that_cannot_be_split_away_is_kept_without_normal_or_samples() {
+    // Two triangles along the x axis and a sliver across their bottom edges: its long edge
+    // (0,0,0)-(2,0,0) belongs to no other triangle, so nothing can be split instead.
+    let obj = "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 4\nf 2 3 5\nf 1 3 2\n";
+    let m = Mesh::load_bytes(obj.as_bytes(), &LoadOptions::default()).unwrap();
+    let r = m.report();
+    assert_eq!(r.triangles, 3, "{:?}", r.warnings);
+    assert!(
+        r.warnings
+            .iter()
+            .any(|x| x.contains("kept 1 sliver triangle")),
+        "{:?}",
+        r.warnings
+    );
+    assert!((r.area - 1.0).abs() < 1e-15);
+    let sliver = (0..3u32)
+        .find(|&i| m.triangle_area(i) == Some(0.0))
+        .unwrap();
+    assert_eq!(m.triangle_normals()[sliver as usize], Vector3::zeros());
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(3);
+    for _ in 0..1000 {
+        assert_ne!(m.sample_surface(&mut rng).2, sliver);
+    }
+}
