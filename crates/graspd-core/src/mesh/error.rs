@@ -71,6 +71,19 @@ pub enum MeshError {
         line: Option<usize>,
     },
 
+    /// A vertex used by a triangle lies farther than
+    /// [`MAX_COORDINATE`](super::MAX_COORDINATE) from the origin along an axis (after unit
+    /// conversion).
+    #[error("vertex {vertex} has a coordinate of {value:.3e} m, beyond the ±{limit} m (1 km) that any graspable object lies within: check the units the file was read in (the `units` option: m, cm, mm or in) and its export settings")]
+    OutOfBounds {
+        /// 0-based vertex index.
+        vertex: usize,
+        /// The coordinate (m).
+        value: f64,
+        /// The bound (m).
+        limit: f64,
+    },
+
     /// A face refers to a vertex that does not exist.
     #[error("{}face index {index} out of range (file has {vertex_count} vertices)", fmt_at(*format, *line, *face))]
     IndexOutOfRange {

@@ -37,7 +37,7 @@ pub use mass::{mass_properties, MassProperties};
 pub use mesh::Mesh;
 pub use query::{RayHit, SurfacePoint};
 pub use raw::RawMesh;
-pub use repair::RepairOptions;
+pub use repair::{RepairOptions, MAX_COORDINATE};
 pub use report::{BoundingBox, MeshReport};
 pub use units::{MeshLimits, Units};
 pub use write::{

@@ -92,6 +92,13 @@ pub(crate) fn repair(raw: RawMesh, opts: &RepairOptions) -> Result<Repaired, Mes
     for tri in &triangles {
         for &i in tri {
             let p = &vertices[i as usize];
+            if let Some(&value) = p.coords.iter().find(|c| c.abs() > MAX_COORDINATE) {
+                return Err(MeshError::OutOfBounds {
+                    vertex: i as usize,
+                    value,
+                    limit: MAX_COORDINATE,
+                });
+            }
             lo = lo.inf(p);
             hi = hi.sup(p);
         }
@@ -232,6 +239,12 @@ pub(crate) fn repair(raw: RawMesh, opts: &RepairOptions) -> Result<Repaired, Mes
         warnings,
     })
 }
+
+/// The largest coordinate magnitude (m) of a vertex used by a triangle: 1 km. A mesh beyond
+/// it is refused ([`MeshError::OutOfBounds`]): no graspable object is that large, and its mass
+/// properties (volume ~ L³, inertia ~ L⁵) and every metric on it would be meaningless; such
+/// coordinates come from wrong units or a broken export.
+pub const MAX_COORDINATE: f64 = 1000.0;
 
 /// Coordinates below this magnitude (m) are set to zero: far below any meaningful scale,
 /// and subnormal values make parry's BVH builder index out of bounds.

@@ -1005,3 +1005,74 @@ fn a_sliver_that_cannot_be_split_away_is_kept_without_normal_or_samples() {
         assert_ne!(m.sample_surface(&mut rng).2, sliver);
     }
 }
+
+/// A unit cube as a Stanford-style PLY: no `face` element, its six faces as triangle strips
+/// of four vertices, separated by -1 and spread over two `tristrips` lists.
+#[test]
+fn ply_triangle_strips_are_decoded_with_their_winding() {
+    let mut ply = String::from(
+        "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\n\
+         property float z\nelement tristrips 2\nproperty list int int vertex_indices\nend_header\n",
+    );
+    for i in 0..8 {
+        ply += &format!("{} {} {}\n", i & 1, (i >> 1) & 1, (i >> 2) & 1);
+    }
+    ply += "14 2 3 0 1 -1 5 7 4 6 -1 1 5 0 4\n";
+    ply += "14 6 7 2 3 -1 4 6 0 2 -1 3 7 1 5\n";
+    let raw = load(ply.as_bytes()).unwrap();
+    assert_eq!(raw.triangles.len(), 12);
+    // Kept as written (no re-orientation): closed, outward, volume 1.
+    let m = Mesh::from_raw(
+        raw,
+        &RepairOptions {
+            orient: false,
+            ..RepairOptions::default()
+        },
+    )
+    .unwrap();
+    let r = m.report();
+    assert!(r.watertight, "{:?}", r.warnings);
+    assert!((r.volume - 1.0).abs() < 1e-12, "{}", r.volume);
+    let centre = Vector3::repeat(0.5);
+    for (t, n) in m.triangles().iter().zip(m.triangle_normals()) {
+        assert!(
+            n.dot(&(m.vertices()[t[0] as usize].coords - centre)) > 0.0,
+            "{t:?}"
+        );
+    }
+    // An index past the vertices names the list and the restart marker.
+    let bad = ply.replace("3 7 1 5\n", "3 7 1 9\n");
+    let e = load(bad.as_bytes()).unwrap_err().to_string();
+    assert!(e.contains("tristrips list 1") && e.contains("9"), "{e}");
+}
+
+/// A binary STL whose float32 coordinates are finite but absurd (3e38 m) is refused, naming
+/// the value and the units option; one at the 1 km bound loads.
+#[test]
+fn coordinates_beyond_a_kilometre_are_refused() {
+    let mut raw = cube();
+    for p in &mut raw.vertices {
+        *p *= 3e38;
+    }
+    let stl = written(&raw, MeshFormat::Stl, true);
+    let e = Mesh::load_bytes(&stl, &LoadOptions::default()).unwrap_err();
+    assert!(matches!(e, MeshError::OutOfBounds { .. }), "{e:?}");
+    let text = e.to_string();
+    assert!(
+        text.contains("3.000e38 m") && text.contains("units"),
+        "{text}"
+    );
+    // Millimetres read as metres stay in bounds up to 1 km; a 2 km object is refused.
+    let mut big = cube();
+    for p in &mut big.vertices {
+        *p *= 1000.0;
+    }
+    assert!(Mesh::from_raw(big.clone(), &RepairOptions::default()).is_ok());
+    for p in &mut big.vertices {
+        *p *= 2.0;
+    }
+    assert!(matches!(
+        Mesh::from_raw(big, &RepairOptions::default()),
+        Err(MeshError::OutOfBounds { limit, .. }) if limit == graspd_core::mesh::MAX_COORDINATE
+    ));
+}

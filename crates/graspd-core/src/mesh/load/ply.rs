@@ -1,7 +1,8 @@
 //! PLY reader on top of `ply-rs-bw` (ASCII, binary little and big endian).
 //!
-//! Reads `vertex` x/y/z (any numeric type, any order, other properties ignored) and `face`
-//! `vertex_indices` / `vertex_index` lists (any integer type; polygons fan-triangulated).
+//! Reads `vertex` x/y/z (any numeric type, any order, other properties ignored), `face`
+//! `vertex_indices` / `vertex_index` lists (any integer type; polygons fan-triangulated) and
+//! `tristrips` lists (Stanford scans: strips separated by -1, alternating winding).
 //! Other elements are skipped. Header counts are checked against the data size before
 //! anything is allocated for them.
 
@@ -62,30 +63,36 @@ pub(crate) fn parse(bytes: &[u8], limits: &MeshLimits) -> Result<RawMesh, MeshEr
         });
     }
     let vertex_count = vertex_def.count;
-    let Some(face_def) = header.elements.get("face") else {
+    let face_def = header.elements.get("face");
+    let strips_def = header.elements.get("tristrips");
+    if face_def.is_none() && strips_def.is_none() {
         return Err(MeshError::NoTriangles {
             format: Some(F),
             vertices: vertex_count,
         });
-    };
-    if !face_def.properties.contains_key("vertex_indices")
-        && !face_def.properties.contains_key("vertex_index")
-    {
-        return Err(MeshError::parse(
-            F,
-            None,
-            "the `face` element has no `vertex_indices` (or `vertex_index`) list",
-        ));
     }
-    if face_def.count > limits.max_triangles {
+    for (name, def) in [("face", face_def), ("tristrips", strips_def)] {
+        let Some(def) = def else { continue };
+        if !def.properties.contains_key("vertex_indices")
+            && !def.properties.contains_key("vertex_index")
+        {
+            return Err(MeshError::parse(
+                F,
+                None,
+                format!("the `{name}` element has no `vertex_indices` (or `vertex_index`) list"),
+            ));
+        }
+    }
+    if let Some(def) = face_def.filter(|d| d.count > limits.max_triangles) {
         return Err(MeshError::TooManyTriangles {
-            count: face_def.count as u64,
+            count: def.count as u64,
             max: limits.max_triangles as u64,
         });
     }
 
     let mut vertices = Vec::new();
     let mut faces = Vec::new();
+    let mut strips = Vec::new();
     for (name, def) in &header.elements {
         match name.as_str() {
             "vertex" => {
@@ -95,6 +102,11 @@ pub(crate) fn parse(bytes: &[u8], limits: &MeshLimits) -> Result<RawMesh, MeshEr
             }
             "face" => {
                 faces = Parser::<Face>::new()
+                    .read_payload_for_element(&mut reader, def, &header)
+                    .map_err(convert)?;
+            }
+            "tristrips" => {
+                strips = Parser::<Face>::new()
                     .read_payload_for_element(&mut reader, def, &header)
                     .map_err(convert)?;
             }
@@ -160,6 +172,40 @@ pub(crate) fn parse(bytes: &[u8], limits: &MeshLimits) -> Result<RawMesh, MeshEr
                 });
             }
             triangles.push(resolved);
+        }
+    }
+    // Triangle strips: each list holds strips separated by -1 (or its unsigned 0xFFFFFFFF);
+    // a strip of n indices makes
+    // n - 2 triangles, every other one with its first two vertices swapped so that all keep
+    // the strip's winding.
+    for (i, strip) in strips.iter().enumerate() {
+        for run in strip
+            .indices
+            .split(|&v| v == -1 || v == i64::from(u32::MAX))
+        {
+            for k in 0..run.len().saturating_sub(2) {
+                let check = |index: i64| -> Result<u32, MeshError> {
+                    match u32::try_from(index) {
+                        Ok(v) if (v as usize) < vertex_count => Ok(v),
+                        _ => Err(MeshError::parse(
+                            F,
+                            None,
+                            format!(
+                                "tristrips list {i}: vertex index {index} is out of range \
+                                 (the file has {vertex_count} vertices; -1 separates strips)"
+                            ),
+                        )),
+                    }
+                };
+                let (a, b, c) = (check(run[k])?, check(run[k + 1])?, check(run[k + 2])?);
+                if triangles.len() >= limits.max_triangles {
+                    return Err(MeshError::TooManyTriangles {
+                        count: triangles.len() as u64 + 1,
+                        max: limits.max_triangles as u64,
+                    });
+                }
+                triangles.push(if k % 2 == 0 { [a, b, c] } else { [b, a, c] });
+            }
         }
     }
     if triangles.is_empty() {
