@@ -22,7 +22,8 @@ pub struct Args {
     /// Grasps JSON: {"grasps": [{"contacts": [[x,y,z],[x,y,z]], "normals"?, "tip_pose"?, "opening"?}]}.
     #[arg(long)]
     grasps: PathBuf,
-    /// Comma-separated metrics (default: all).
+    /// Comma-separated metrics (default: all but ferrari_canny_exact, which is computed only
+    /// when named: it can take seconds per grasp).
     #[arg(long, value_delimiter = ',')]
     metrics: Option<Vec<Metric>>,
     #[command(flatten)]
@@ -87,7 +88,10 @@ pub struct GraspsFile {
 
 pub fn run(a: Args) -> Result<(), CliError> {
     let file: GraspsFile = read_json(&a.grasps)?;
-    let metrics = a.metrics.clone().unwrap_or_else(|| Metric::ALL.to_vec());
+    let metrics = a
+        .metrics
+        .clone()
+        .unwrap_or_else(|| Metric::DEFAULT.to_vec());
     let settings = ScoreSettings {
         default_opening: a.opening.opening,
         gripper: a.gripper.as_deref().map(load_gripper).transpose()?,

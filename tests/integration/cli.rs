@@ -110,7 +110,24 @@ fn score_box_grasps_json() {
     let expect = 0.25 * 9.81 * 5f64.sqrt();
     assert!((r[0]["gravity_resistance"].as_f64().unwrap() - expect).abs() < 1e-3);
     assert_eq!(r[1]["force_closure"], false);
-    assert_eq!(r[1]["ferrari_canny_exact"], 0.0);
+    // Exact Ferrari-Canny only when named (it can take seconds per grasp).
+    assert!(r[1].get("ferrari_canny_exact").is_none(), "{}", r[1]);
+    let exact = json_of(
+        graspd()
+            .args([
+                "score",
+                "--json",
+                "--metrics",
+                "ferrari_canny_exact",
+                "--mesh",
+            ])
+            .arg(meshes().join("box.stl"))
+            .arg("--grasps")
+            .arg(&grasps)
+            .output()
+            .unwrap(),
+    );
+    assert_eq!(exact["results"][1]["ferrari_canny_exact"], 0.0);
     let msg = r[1]["force_closure_detail"]["failures"][0]["message"]
         .as_str()
         .unwrap();

@@ -1027,7 +1027,9 @@ async fn openapi_document_describes_the_api() {
     conforms(&doc, "BoundingBox", &mesh["report"]["bounding_box"]);
     let page: Value = s.get("/v1/meshes?page_size=1").await.json().await.unwrap();
     conforms(&doc, "MeshPage", &page);
-    let body = json!({"grasps": box_grasps(), "settings": {"samples": 100, "gripper": "sawyer"}});
+    // Every metric, exact Ferrari-Canny included (not in the default set), for their schemas.
+    let all: Vec<&str> = Metric::ALL.iter().map(|m| m.name()).collect();
+    let body = json!({"grasps": box_grasps(), "settings": {"samples": 100, "gripper": "sawyer", "metrics": all}});
     let score: Value = s
         .post_json(&format!("/v1/meshes/{id}/score"), &body, None)
         .await

@@ -49,6 +49,17 @@ impl Metric {
         Metric::LiftProbability,
     ];
 
+    /// The metrics computed when a request names none: every metric but exact Ferrari-Canny,
+    /// which is computed only when asked for by name (its certified branch and bound can take
+    /// seconds per grasp and end uncertified on symmetric grasps; BENCHMARKS.md).
+    pub const DEFAULT: [Metric; 5] = [
+        Metric::ForceClosure,
+        Metric::GravityResistance,
+        Metric::FerrariCanny,
+        Metric::RobustForceClosure,
+        Metric::LiftProbability,
+    ];
+
     /// The snake_case name.
     pub fn name(self) -> &'static str {
         match self {
@@ -197,7 +208,7 @@ impl Default for ScoreSettings {
     fn default() -> Self {
         let c = FrictionCone::default();
         Self {
-            metrics: Metric::ALL.to_vec(),
+            metrics: Metric::DEFAULT.to_vec(),
             mu: c.mu,
             gamma: c.gamma,
             num_facets: c.num_facets,
