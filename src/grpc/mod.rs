@@ -6,6 +6,7 @@
 //! `build.rs`; protox, no protoc). Clients use
 //! [`proto::grasp_planner_client::GraspPlannerClient`].
 
+pub mod codec;
 pub mod convert;
 mod service;
 pub mod status;
@@ -68,8 +69,9 @@ pub fn routes(service: Service) -> tonic::service::Routes {
             .register_encoded_file_descriptor_set(proto::FILE_DESCRIPTOR_SET)
             .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
     };
-    let mut routes = tonic::service::Routes::new(health(&service))
-        .add_service(GraspPlannerServer::new(GraspPlannerService::new(service)));
+    let mut routes = tonic::service::Routes::new(health(&service)).add_service(
+        codec::SizeLimitStatus(GraspPlannerServer::new(GraspPlannerService::new(service))),
+    );
     // The descriptor sets are compiled in; failing to read them is a build bug, so serve
     // without reflection rather than not at all.
     match reflection().build_v1() {

@@ -40,6 +40,10 @@ pub fn render(e: ServiceError) -> axum::http::Response<bytes::Bytes> {
 /// A transport error while reading a client stream (an upload's chunks), as a service error:
 /// the client cancelled, or the stream broke.
 pub fn from_client_stream(s: Status) -> ServiceError {
+    // A chunk over the message size limit (tonic's OUT_OF_RANGE).
+    if let Some((found, limit)) = super::codec::size_limit_of(&s) {
+        return ServiceError::MessageTooLarge { found, limit };
+    }
     match s.code() {
         Code::Cancelled => ServiceError::Cancelled,
         Code::DeadlineExceeded => ServiceError::DeadlineExceeded {

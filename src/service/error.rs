@@ -27,6 +27,9 @@ pub enum ErrorKind {
     InvalidMesh,
     /// A size limit was exceeded.
     TooLarge,
+    /// A gRPC message over the transport's size limit (gRPC's own code for it,
+    /// RESOURCE_EXHAUSTED; the request's content limits are [`Self::TooLarge`]).
+    MessageTooLarge,
     /// No such object, or no such route.
     NotFound,
     /// The server is at capacity; retry later.
@@ -63,10 +66,11 @@ pub struct KindCodes {
 
 impl ErrorKind {
     /// Every kind, in table order.
-    pub const ALL: [ErrorKind; 12] = [
+    pub const ALL: [ErrorKind; 13] = [
         Self::InvalidArgument,
         Self::InvalidMesh,
         Self::TooLarge,
+        Self::MessageTooLarge,
         Self::NotFound,
         Self::Overloaded,
         Self::DeadlineExceeded,
@@ -98,6 +102,12 @@ impl ErrorKind {
                 "too_large",
                 "Too large",
                 Code::InvalidArgument,
+                H::PAYLOAD_TOO_LARGE,
+            ),
+            Self::MessageTooLarge => (
+                "message_too_large",
+                "Message too large",
+                Code::ResourceExhausted,
                 H::PAYLOAD_TOO_LARGE,
             ),
             Self::NotFound => ("not_found", "Not found", Code::NotFound, H::NOT_FOUND),
@@ -224,6 +234,14 @@ pub enum ServiceError {
         /// The configured limit.
         max: u64,
     },
+    /// A gRPC message over the transport's size limit.
+    #[error("the message is {found} bytes, over the limit of {limit} bytes per gRPC message (send an upload as chunks of under 4 MiB, score grasps in smaller batches)")]
+    MessageTooLarge {
+        /// Its size (bytes, protobuf encoded).
+        found: u64,
+        /// The limit (bytes).
+        limit: u64,
+    },
     /// No such object.
     #[error("{what} {id:?} not found")]
     NotFound {
@@ -292,6 +310,7 @@ impl ServiceError {
             Self::InvalidArgument { .. } => ErrorKind::InvalidArgument,
             Self::InvalidMesh { .. } => ErrorKind::InvalidMesh,
             Self::TooLarge { .. } => ErrorKind::TooLarge,
+            Self::MessageTooLarge { .. } => ErrorKind::MessageTooLarge,
             Self::NotFound { .. } => ErrorKind::NotFound,
             Self::Overloaded { .. } => ErrorKind::Overloaded,
             Self::DeadlineExceeded { .. } => ErrorKind::DeadlineExceeded,

@@ -822,3 +822,111 @@ async fn health_and_reflection() {
     }
     fx.stop().await;
 }
+
+/// A codec that sends and receives the bytes as they are (for malformed messages).
+#[derive(Clone, Default)]
+struct RawBytes;
+
+impl tonic::codec::Codec for RawBytes {
+    type Encode = Vec<u8>;
+    type Decode = Vec<u8>;
+    type Encoder = RawBytes;
+    type Decoder = RawBytes;
+    fn encoder(&mut self) -> RawBytes {
+        RawBytes
+    }
+    fn decoder(&mut self) -> RawBytes {
+        RawBytes
+    }
+}
+
+impl tonic::codec::Encoder for RawBytes {
+    type Item = Vec<u8>;
+    type Error = Status;
+    fn encode(
+        &mut self,
+        item: Vec<u8>,
+        dst: &mut tonic::codec::EncodeBuf<'_>,
+    ) -> Result<(), Status> {
+        use bytes::BufMut;
+        dst.put_slice(&item);
+        Ok(())
+    }
+}
+
+impl tonic::codec::Decoder for RawBytes {
+    type Item = Vec<u8>;
+    type Error = Status;
+    fn decode(&mut self, src: &mut tonic::codec::DecodeBuf<'_>) -> Result<Option<Vec<u8>>, Status> {
+        use bytes::Buf;
+        Ok(Some(src.copy_to_bytes(src.remaining()).to_vec()))
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn malformed_and_oversized_messages_get_client_error_codes() {
+    let fx = Fixture::start().await;
+    let channel = Channel::from_shared(format!("http://{}", fx.running.grpc_addr))
+        .unwrap()
+        .connect()
+        .await
+        .unwrap();
+    let call = |method: &'static str, body: Vec<u8>| {
+        let mut grpc = tonic::client::Grpc::new(channel.clone());
+        async move {
+            grpc.ready().await.unwrap();
+            let path = axum::http::uri::PathAndQuery::from_static(method);
+            grpc.unary(tonic::Request::new(body), path, RawBytes).await
+        }
+    };
+    // Field 1 (a string) claiming 0x7f... bytes that are not there: not a GetMeshRequest.
+    let s = expect_code(
+        call("/graspd.v1.GraspPlanner/GetMesh", vec![0x0a, 0xff, 0xff]).await,
+        Code::InvalidArgument,
+    );
+    assert!(s.message().contains("GetMeshRequest"), "{s:?}");
+    // Over the raw HTTP/2 bytes too: tonic's own answer was INTERNAL.
+    assert!(!s.message().contains("internal"), "{s:?}");
+    // The same on a server-streaming method.
+    let mut grpc = tonic::client::Grpc::new(channel.clone());
+    grpc.ready().await.unwrap();
+    let r = grpc
+        .server_streaming(
+            tonic::Request::new(vec![0x0a, 0xff, 0xff]),
+            axum::http::uri::PathAndQuery::from_static("/graspd.v1.GraspPlanner/ScoreGrasps"),
+            RawBytes,
+        )
+        .await;
+    let s = expect_code(r.map(|_| ()), Code::InvalidArgument);
+    assert!(s.message().contains("ScoreGraspsRequest"), "{s:?}");
+    // Over the 4 MiB message limit: RESOURCE_EXHAUSTED with both sizes.
+    let big = proto::GetMeshRequest {
+        mesh_id: "x".repeat(5 << 20),
+    };
+    let s = expect_code(
+        fx.client.clone().get_mesh(big).await,
+        Code::ResourceExhausted,
+    );
+    // (5 MiB of id and the field's framing.)
+    assert!(
+        s.message().contains("is 5242885 bytes") && s.message().contains("limit of 4194304"),
+        "{s:?}"
+    );
+    assert_eq!(metadata(&s, "graspd-error-kind"), "message_too_large");
+    // An upload chunk over the limit: the same code, and nothing stored.
+    let before = fx.all_meshes().await.len();
+    let s = expect_code(
+        upload_raw(
+            &fx.client,
+            vec![header("big.obj"), chunk(&vec![b' '; 5 << 20])],
+        )
+        .await,
+        Code::ResourceExhausted,
+    );
+    assert!(s.message().contains("4194304"), "{s:?}");
+    assert_eq!(metadata(&s, "graspd-error-kind"), "message_too_large");
+    assert_eq!(fx.all_meshes().await.len(), before);
+    // Well-formed requests still work.
+    assert!(!fx.all_meshes().await.is_empty());
+    fx.stop().await;
+}
