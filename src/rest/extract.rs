@@ -167,6 +167,17 @@ pub fn request_context(
         None => RequestContext::default(),
         Some(t) => match t.trim().parse::<u64>() {
             Ok(ms) if ms > 0 => RequestContext::with_timeout(std::time::Duration::from_millis(ms)),
+            // All digits, but past u64: a number, too large.
+            Err(_) if !t.trim().is_empty() && t.trim().bytes().all(|b| b.is_ascii_digit()) => {
+                return Err(ServiceError::invalid(
+                    "timeout_ms",
+                    format!(
+                        "{} ms is too large: the largest timeout is {} ms",
+                        t.trim(),
+                        u64::MAX
+                    ),
+                ))
+            }
             _ => {
                 return Err(ServiceError::invalid(
                     "timeout_ms",

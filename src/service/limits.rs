@@ -63,7 +63,8 @@ impl RequestLimits {
             return Err(ServiceError::invalid(
                 field,
                 format!(
-                    "{d_theta} rad is finer than the limit min_d_theta = {} rad",
+                    "{} rad is finer than the limit min_d_theta = {} rad",
+                    graspd_core::number::Short(d_theta),
                     self.min_d_theta
                 ),
             ));

@@ -1069,3 +1069,59 @@ async fn openapi_document_describes_the_api() {
     conforms(&doc, "Problem", &p);
     s.stop().await;
 }
+
+/// Messages about out-of-range numbers stay short and say what is wrong.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn messages_about_extreme_numbers_are_short_and_say_what_is_wrong() {
+    let s = Server::new().await;
+    let id = s.id_of("box.obj").await;
+    let detail = |p: Value| p["detail"].as_str().unwrap().to_string();
+    // A plan's d_theta and standoff far out of range: scientific notation, not 300 digits.
+    for (field, value, shown) in [("d_theta", 1e-300, "1e-300"), ("standoff", 1e300, "1e300")] {
+        let body = json!({ field: value });
+        let p = problem(
+            s.post_json(&format!("/v1/meshes/{id}/plan"), &body, None)
+                .await,
+            400,
+        )
+        .await;
+        let d = detail(p);
+        assert!(d.contains(shown) && d.len() < 160, "{field}: {d}");
+    }
+    // A tip pose opened wider than the gripper: over its maximum, not "open wider".
+    let body = json!({"grasps": [{
+        "tip_pose": [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.03], [0.0, 0.0, 0.0, 1.0]],
+        "opening": 1e308
+    }], "settings": {"metrics": ["force_closure"]}});
+    let r: Value = s
+        .post_json(&format!("/v1/meshes/{id}/score"), &body, None)
+        .await
+        .json()
+        .await
+        .unwrap();
+    let e = r["results"][0]["error"]["message"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("over the gripper's maximum opening") && e.contains("1e308"),
+        "{e}"
+    );
+    // A timeout past u64: too large, with the largest.
+    let p = problem(
+        s.post_json(
+            &format!("/v1/meshes/{id}/score?timeout_ms=99999999999999999999"),
+            &json!({"grasps": []}),
+            None,
+        )
+        .await,
+        400,
+    )
+    .await;
+    let d = detail(p);
+    assert!(
+        d.contains("too large") && d.contains("18446744073709551615"),
+        "{d}"
+    );
+    s.stop().await;
+}

@@ -59,6 +59,7 @@ pub mod gripper;
 pub mod mechanics;
 pub mod mesh;
 pub mod metrics;
+pub mod number;
 pub mod planner;
 pub mod score;
 pub mod shapes;

@@ -336,7 +336,10 @@ impl ScoreSettings {
             } else {
                 Err(invalid(
                     field,
-                    format!("must be a positive finite number, got {v}"),
+                    format!(
+                        "must be a positive finite number, got {}",
+                        crate::number::Short(v)
+                    ),
                 ))
             }
         };
@@ -347,13 +350,16 @@ impl ScoreSettings {
         if !(self.sigma.is_finite() && self.sigma >= 0.0) {
             return Err(invalid(
                 "sigma",
-                format!("must be >= 0 (m), got {}", self.sigma),
+                format!("must be >= 0 (m), got {}", crate::number::Short(self.sigma)),
             ));
         }
         if !(self.rotation_sigma.is_finite() && self.rotation_sigma >= 0.0) {
             return Err(invalid(
                 "rotation_sigma",
-                format!("must be >= 0 (rad), got {}", self.rotation_sigma),
+                format!(
+                    "must be >= 0 (rad), got {}",
+                    crate::number::Short(self.rotation_sigma)
+                ),
             ));
         }
         if self.samples == 0 || self.samples > MAX_SAMPLES {
@@ -379,7 +385,10 @@ impl ScoreSettings {
         if !(self.standoff.is_finite() && (0.0..=1.0).contains(&self.standoff)) {
             return Err(invalid(
                 "standoff",
-                format!("must be between 0 and 1 m, got {}", self.standoff),
+                format!(
+                    "must be between 0 and 1 m, got {}",
+                    crate::number::Short(self.standoff)
+                ),
             ));
         }
         let l = &self.lift;
@@ -402,7 +411,10 @@ impl ScoreSettings {
         ];
         for (field, v, unit) in non_negative {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(invalid(field, format!("must be >= 0 ({unit}), got {v}")));
+                return Err(invalid(
+                    field,
+                    format!("must be >= 0 ({unit}), got {}", crate::number::Short(v)),
+                ));
             }
         }
         if let SupportPlaneSpec::Custom { point, normal } = &self.support_plane {
@@ -419,7 +431,7 @@ impl ScoreSettings {
                 "approach_d_theta",
                 format!(
                     "must be between 1e-4 and 0.5 rad, got {}",
-                    self.approach_d_theta
+                    crate::number::Short(self.approach_d_theta)
                 ),
             ));
         }

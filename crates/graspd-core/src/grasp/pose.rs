@@ -17,8 +17,16 @@ pub enum PoseError {
     #[error("tip_pose is not a rigid transform: {0}")]
     NotRigid(String),
     /// The opening is not a positive finite width.
-    #[error("opening must be a positive width in metres, got {0}")]
+    #[error("opening must be a positive width in metres, got {}", crate::number::Short(*.0))]
     Opening(f64),
+    /// The opening is wider than the gripper opens.
+    #[error("opening {} m is over the gripper's maximum opening of {max} m", crate::number::Short(*opening))]
+    OverMaximum {
+        /// The opening asked for (m).
+        opening: f64,
+        /// The gripper's maximum opening (m).
+        max: f64,
+    },
     /// A finger closed without touching the object.
     #[error("finger {finger} closes on nothing: no surface between it and the grasp centre within the opening of {opening} m")]
     Missed {

@@ -176,6 +176,15 @@ impl GraspSpec {
         }
         let tip_pose = pose.ok_or(GraspError::Empty)?;
         let opening = self.opening.unwrap_or(default_opening);
+        // Closing from wider than the gripper opens is no grasp it can make (and past the
+        // object's own size, its fingers start nowhere near it).
+        if opening > gripper.max_opening * (1.0 + 1e-9) {
+            return Err(PoseError::OverMaximum {
+                opening,
+                max: gripper.max_opening,
+            }
+            .into());
+        }
         let contacts = close_pads(mesh, gripper, &tip_pose, opening)?.contacts();
         Ok(Grasp {
             contacts,

@@ -64,10 +64,10 @@ impl Default for FrictionCone {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ConeError {
     /// `mu` negative or not finite.
-    #[error("friction coefficient mu must be a finite number >= 0, got {0}")]
+    #[error("friction coefficient mu must be a finite number >= 0, got {}", crate::number::Short(*.0))]
     Mu(f64),
     /// `gamma` negative or not finite.
-    #[error("torsional friction coefficient gamma must be a finite number >= 0, got {0}")]
+    #[error("torsional friction coefficient gamma must be a finite number >= 0, got {}", crate::number::Short(*.0))]
     Gamma(f64),
     /// Fewer than 3 facets, or absurdly many.
     #[error("num_facets must be between 3 and 4096, got {0}")]

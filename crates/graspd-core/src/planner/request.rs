@@ -165,14 +165,17 @@ impl PlanRequest {
                 "d_theta",
                 format!(
                     "must be between {MIN_D_THETA} and 0.5 rad, got {}",
-                    self.d_theta
+                    crate::number::Short(self.d_theta)
                 ),
             );
         }
         if !(self.standoff.is_finite() && self.standoff >= 0.0 && self.standoff <= 1.0) {
             return bad(
                 "standoff",
-                format!("must be between 0 and 1 m, got {}", self.standoff),
+                format!(
+                    "must be between 0 and 1 m, got {}",
+                    crate::number::Short(self.standoff)
+                ),
             );
         }
         if !(self.nms_distance.is_finite()
