@@ -58,8 +58,10 @@ services:
       - /data
     volumes:
       - s3-data:/data
+    # The graspd replicas reach it on the compose network; published on loopback only (for
+    # inspecting the bucket from this machine), since its credentials are trial values.
     ports:
-      - "8014:8014"
+      - "127.0.0.1:8014:8014"
     healthcheck:
       # No curl in the image: a TCP connect with bash.
       test: ["CMD", "bash", "-c", "exec 3<>/dev/tcp/127.0.0.1/8014"]

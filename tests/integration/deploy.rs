@@ -557,17 +557,35 @@ fn the_deployment_runs_two_hardened_replicas_with_probes_on_real_routes() {
         );
     }
 
-    // Settings and secrets come from the ConfigMap and the Secret of the base.
+    // Settings come from the ConfigMap; secrets from a Secret the base does not ship (the
+    // example overlay does): the pod requires it and its API key, so a deployment without
+    // real credentials does not start.
     let env_from = seq(&c["envFrom"], "envFrom");
     let cm = s(&base.only("ConfigMap")["metadata"]["name"], "name");
-    let secret = base.only("Secret");
+    assert!(base.all("Secret").is_empty(), "the base ships a Secret");
+    let secret = one_document(&deploy().join("k8s/overlays/example/secret.yaml"));
+    assert_eq!(s(&secret["kind"], "kind"), "Secret");
     let secret_name = s(&secret["metadata"]["name"], "name");
     assert!(env_from
         .iter()
         .any(|e| e["configMapRef"]["name"].as_str() == Some(cm)));
-    assert!(env_from
+    let from_secret = env_from
         .iter()
-        .any(|e| e["secretRef"]["name"].as_str() == Some(secret_name)));
+        .find(|e| e["secretRef"]["name"].as_str() == Some(secret_name))
+        .expect("envFrom the Secret");
+    assert_ne!(from_secret["secretRef"]["optional"].as_bool(), Some(true));
+    let key_ref = seq(&c["env"], "env")
+        .iter()
+        .find(|e| e["name"].as_str() == Some("GRASPD_API_KEY"))
+        .map(|e| &e["valueFrom"]["secretKeyRef"])
+        .expect("GRASPD_API_KEY from a secretKeyRef");
+    assert_eq!(key_ref["name"].as_str(), Some(secret_name));
+    assert_eq!(key_ref["key"].as_str(), Some("GRASPD_API_KEY"));
+    assert_ne!(key_ref["optional"].as_bool(), Some(true));
+    let overlay = one_document(&deploy().join("k8s/overlays/example/kustomization.yaml"));
+    assert!(seq(&overlay["resources"], "resources")
+        .iter()
+        .any(|r| r.as_str() == Some("secret.yaml")));
     let secret_keys = string_map(&secret["stringData"], "stringData");
     for key in [
         "GRASPD_API_KEY",
@@ -726,6 +744,14 @@ fn compose_runs_two_replicas_on_the_s3_store_with_healthchecks_and_prometheus() 
             .expect("s3s-fs --port");
         assert_eq!(Some(port.parse::<u16>().unwrap()), endpoint.port());
         assert!(args.windows(2).any(|w| w == ["--host", "0.0.0.0"]));
+        // Its trial credentials stay on this machine: published on loopback, if at all.
+        for p in s3["ports"].as_sequence().into_iter().flatten() {
+            let p = p.as_str().expect("ports as strings");
+            assert!(
+                p.starts_with("127.0.0.1:"),
+                "{host} publishes {p} beyond loopback"
+            );
+        }
         assert_eq!(env["AWS_ALLOW_HTTP"], "true");
         for key in ["AWS_ACCESS_KEY_ID", "AWS_SECRET_ACCESS_KEY", "AWS_REGION"] {
             assert!(env.contains_key(key), "{name}: no {key}");

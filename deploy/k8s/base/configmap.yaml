@@ -1,5 +1,5 @@
 # Settings of `graspd serve`: every flag has a GRASPD_* variable (`graspd serve --help`).
-# The object-store credentials are in the Secret (secret.example.yaml).
+# The object-store credentials are in the Secret `graspd-secrets` (the overlay provides it).
 apiVersion: v1
 kind: ConfigMap
 metadata:

@@ -63,6 +63,14 @@ spec:
                 name: graspd-config
             - secretRef:
                 name: graspd-secrets
+          # Required (not optional): without the Secret or its key the pod does not start,
+          # rather than serving without authentication.
+          env:
+            - name: GRASPD_API_KEY
+              valueFrom:
+                secretKeyRef:
+                  name: graspd-secrets
+                  key: GRASPD_API_KEY
           # Start-up includes opening the store and the preload.
           startupProbe:
             httpGet:

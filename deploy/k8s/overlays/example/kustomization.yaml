@@ -7,6 +7,8 @@ namespace: graspd-example
 resources:
   - namespace.yaml
   - ../../base
+  # Example credentials (the base ships none).
+  - secret.yaml
 images:
   - name: ghcr.io/example/graspd
     newName: registry.example.com/robotics/graspd

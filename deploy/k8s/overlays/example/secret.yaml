@@ -1,5 +1,7 @@
-# EXAMPLE values: replace them (or create the Secret out of band, with sealed-secrets or
-# external-secrets, and drop this file from the kustomization) before any real deployment.
+# EXAMPLE values, for this example overlay only: a real overlay creates the Secret out of band
+# (sealed-secrets, external-secrets) or writes its own. The base ships none: its pods do not
+# start until the Secret `graspd-secrets` exists with a GRASPD_API_KEY (a blank key is refused
+# by graspd at start-up).
 apiVersion: v1
 kind: Secret
 metadata:
