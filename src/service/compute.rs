@@ -46,6 +46,70 @@ impl Drop for Dec<'_> {
     }
 }
 
+thread_local! {
+    /// The jobs on this thread, outermost first, each with the time (s) spent running jobs
+    /// nested in it. A job whose nested parallelism waits (a rayon join) lets its thread run
+    /// other jobs of the pool meanwhile, inside its own call; while it does, that job is
+    /// suspended, not running, and the nested job's time is not its own.
+    static NESTED: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// One job on its thread: counted in `graspd_compute_running` only while no job nested in it
+/// runs (so the gauge never exceeds the threads), and timed without its nested jobs (so the
+/// busy seconds never exceed threads × wall time).
+struct OnThread<'a> {
+    running: &'a Gauge,
+    started: std::time::Instant,
+}
+
+impl<'a> OnThread<'a> {
+    fn start(running: &'a Gauge) -> Self {
+        NESTED.with(|n| {
+            let mut n = n.borrow_mut();
+            // The thread was running the outer job: it now runs this one instead.
+            if n.is_empty() {
+                running.inc();
+            }
+            n.push(0.0);
+        });
+        Self {
+            running,
+            started: std::time::Instant::now(),
+        }
+    }
+
+    /// The job's own seconds: its wall time less that of the jobs nested in it.
+    fn finish(self) -> f64 {
+        let elapsed = self.started.elapsed().as_secs_f64();
+        let nested = NESTED.with(|n| {
+            let mut n = n.borrow_mut();
+            let nested = n.pop().unwrap_or(0.0);
+            match n.last_mut() {
+                Some(outer) => *outer += elapsed,
+                None => {
+                    self.running.dec();
+                }
+            }
+            nested
+        });
+        std::mem::forget(self);
+        (elapsed - nested).max(0.0)
+    }
+}
+
+impl Drop for OnThread<'_> {
+    /// Only on a panic that escaped `finish`: keep the stack and the gauge balanced.
+    fn drop(&mut self) {
+        NESTED.with(|n| {
+            let mut n = n.borrow_mut();
+            n.pop();
+            if n.is_empty() {
+                self.running.dec();
+            }
+        });
+    }
+}
+
 impl ComputePool {
     /// A pool of `threads` threads (0: one per core) counting in `families` (it sets
     /// `graspd_compute_threads`).
@@ -119,12 +183,9 @@ impl ComputePool {
             if tx.is_closed() {
                 return;
             }
-            families.running.inc();
-            let running = Dec(&families.running);
-            let t0 = std::time::Instant::now();
+            let on_thread = OnThread::start(&families.running);
             let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
-            families.job_done(op, t0.elapsed().as_secs_f64(), out.is_err());
-            drop(running);
+            families.job_done(op, on_thread.finish(), out.is_err());
             let _ = tx.send(out);
         });
         match rx.await {
@@ -142,5 +203,67 @@ impl ComputePool {
             }
             Err(_) => Err(ServiceError::internal("a compute job vanished")),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rayon::prelude::*;
+
+    /// Jobs whose nested parallelism waits (each splits into sleeping pieces) let rayon run
+    /// other jobs inside them; the running gauge still never exceeds the threads, and the
+    /// busy seconds never exceed threads × wall time.
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn running_and_busy_never_exceed_the_threads() {
+        let telemetry = crate::telemetry::Telemetry::new();
+        let families = telemetry.compute.clone();
+        let pool = ComputePool::new(2, families.clone()).unwrap();
+        let stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let peak = Arc::new(std::sync::atomic::AtomicI64::new(0));
+        let watcher = {
+            let (running, stop, peak) = (families.running.clone(), stop.clone(), peak.clone());
+            std::thread::spawn(move || {
+                while !stop.load(Ordering::Relaxed) {
+                    peak.fetch_max(running.get(), Ordering::Relaxed);
+                    std::thread::sleep(Duration::from_micros(200));
+                }
+            })
+        };
+        let t0 = std::time::Instant::now();
+        let jobs: Vec<_> = (0..12)
+            .map(|_| {
+                let pool = pool.clone();
+                tokio::spawn(async move {
+                    pool.run(Op::Score, || {
+                        (0..8)
+                            .into_par_iter()
+                            .for_each(|_| std::thread::sleep(Duration::from_millis(5)));
+                    })
+                    .await
+                })
+            })
+            .collect();
+        for j in jobs {
+            j.await.unwrap().unwrap();
+        }
+        let wall = t0.elapsed().as_secs_f64();
+        stop.store(true, Ordering::Relaxed);
+        watcher.join().unwrap();
+        let busy = families.busy_seconds.get();
+        assert!(
+            peak.load(Ordering::Relaxed) <= 2,
+            "running peaked at {peak:?}"
+        );
+        assert!(peak.load(Ordering::Relaxed) >= 1);
+        assert!(
+            busy <= 2.0 * wall * 1.01,
+            "busy {busy} s in {wall} s on 2 threads"
+        );
+        // A job occupies its thread from start to end (pieces that an idle thread takes
+        // from it are that thread's, outside any job): at least one thread is always in a
+        // job while jobs are queued.
+        assert!(busy >= 0.5 * wall, "busy {busy} s in {wall} s");
+        assert_eq!(families.running.get(), 0);
     }
 }

@@ -63,14 +63,17 @@ pub struct ComputeFamilies {
     pub jobs: Counter,
     /// `graspd_compute_jobs_panicked_total`: jobs that panicked.
     pub jobs_panicked: Counter,
-    /// `graspd_compute_busy_seconds_total`: wall time of finished jobs on their thread (s).
+    /// `graspd_compute_busy_seconds_total`: wall time of finished jobs on their thread, less
+    /// that of pool jobs nested in them (a job whose nested parallelism waits lets rayon run
+    /// another job inside it): at most threads × wall time (s).
     pub busy_seconds: Seconds,
     /// `graspd_compute_admitted`: admission tickets held now (at most threads +
     /// `max_queue`); the pool's admission control compares and swaps this gauge's value.
     pub admitted: Gauge,
     /// `graspd_compute_queued`: jobs submitted and not started.
     pub queued: Gauge,
-    /// `graspd_compute_running`: jobs executing.
+    /// `graspd_compute_running`: jobs executing now, one per thread at most (a job
+    /// suspended while its thread runs a job nested in it is not running).
     pub running: Gauge,
     /// `graspd_compute_rejected_total`: admissions refused because the pool was full.
     pub rejected: Counter,

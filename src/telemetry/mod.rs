@@ -13,9 +13,9 @@
 //! | `graspd_mesh_parses_total` | counter | | the service, per mesh parsed from the store |
 //! | `graspd_compute_jobs_in_flight` | gauge | | the compute pool: jobs queued or running |
 //! | `graspd_compute_jobs_total`, `graspd_compute_jobs_panicked_total` | counter | | the compute pool, per finished job |
-//! | `graspd_compute_busy_seconds_total` | counter | | the compute pool: wall time of finished jobs (s) |
+//! | `graspd_compute_busy_seconds_total` | counter | | the compute pool: wall time of finished jobs on their thread, nested jobs not counted twice (s; at most threads × wall time) |
 //! | `graspd_compute_admitted` | gauge | | the compute pool's admission tickets held (at most threads + `max_queue`) |
-//! | `graspd_compute_queued`, `graspd_compute_running` | gauge | | the compute pool: jobs waiting for a thread, and executing |
+//! | `graspd_compute_queued`, `graspd_compute_running` | gauge | | the compute pool: jobs waiting for a thread, and executing (at most one per thread) |
 //! | `graspd_compute_rejected_total` | counter | | the compute pool, per admission refused (429 / RESOURCE_EXHAUSTED) |
 //! | `graspd_deadline_exceeded_total` | counter | | the service, per request ended at its deadline |
 //! | `graspd_compute_op_seconds_total` | counter | `op` ([`Op`]) | the compute pool: busy seconds by operation (s) |
