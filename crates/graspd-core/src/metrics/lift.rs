@@ -264,8 +264,8 @@ fn standard_normal_cdf(x: f64) -> f64 {
 
 /// A first-order estimate of [`lift_probability`] from the unperturbed grasp alone
 /// (dimensionless, in [0, 1]; deterministic): 0 unless the open gripper at `pose` is free, both
-/// pads close, the squeeze settles the object stably and the pads [`hold`] it, and then the
-/// product of
+/// pads close, the squeeze settles the object stably (clear of the palm) and the pads [`hold`]
+/// it, as in each sample of the Monte Carlo, and then the product of
 ///
 /// - per pad, `Φ(m_i / σ)`: the chance that a translation error of the pose along one axis
 ///   (standard deviation `σ = p.sigma`) leaves the contact on the pad, `m_i` its distance to
@@ -286,27 +286,11 @@ pub fn nominal_lift(
     opening: f64,
     p: &LiftParams,
 ) -> f64 {
-    if checker
-        .collides(&gripper.boxes(opening, 0.0), pose)
-        .is_some()
-    {
-        return 0.0;
-    }
-    let Ok(settled) = close_and_settle(
-        mesh,
-        gripper,
-        pose,
-        opening,
-        p.mu,
-        crate::grasp::PATCH_TOLERANCE,
-        MAX_TURN,
-    ) else {
+    let Ok(closure) = settle_at(mesh, checker, gripper, pose, opening, p) else {
         return 0.0;
     };
-    let closure = settled.closure;
-    let usage = match hold(&closure, p) {
-        Hold::Holds(u) if settled.stable => u,
-        _ => return 0.0,
+    let Hold::Holds(usage) = hold(&closure, p) else {
+        return 0.0;
     };
     let [a, b] = closure.contacts();
     let y = closure.pose.rotation * Vector3::y();
@@ -353,6 +337,48 @@ enum Outcome {
     Load,
 }
 
+/// The gripper at `pose` with `opening` closed on the object and settled: its pads' touch,
+/// or why there is none: the open gripper collides, a pad closes on nothing or starts inside
+/// (missed), the squeeze does not settle the object stably (slip), or turning it brought it
+/// against the palm (collision).
+fn settle_at(
+    mesh: &Mesh,
+    checker: &CollisionChecker,
+    gripper: &Gripper,
+    pose: &Isometry3<f64>,
+    opening: f64,
+    p: &LiftParams,
+) -> Result<PadClosure, Outcome> {
+    if checker
+        .collides(&gripper.boxes(opening, 0.0), pose)
+        .is_some()
+    {
+        return Err(Outcome::Collision);
+    }
+    let settled = close_and_settle(
+        mesh,
+        gripper,
+        pose,
+        opening,
+        p.mu,
+        crate::grasp::PATCH_TOLERANCE,
+        MAX_TURN,
+    )
+    .map_err(|_| Outcome::Missed)?;
+    if !settled.stable {
+        return Err(Outcome::Slip);
+    }
+    let closure = settled.closure;
+    // Turning the object toward the palm may have brought the two together.
+    if settled.turned > 0.0 {
+        let palm = gripper.boxes(closure.closed_opening, 0.0)[2];
+        if checker.box_collides(&palm, &closure.pose).is_some() {
+            return Err(Outcome::Collision);
+        }
+    }
+    Ok(closure)
+}
+
 /// One perturbed sample of the grasp at `pose` with `opening`.
 fn sample(
     mesh: &Mesh,
@@ -367,31 +393,10 @@ fn sample(
     let w = normal3(rng, p.rotation_sigma);
     let q =
         pose * Isometry3::from_parts(Translation3::from(t), UnitQuaternion::from_scaled_axis(w));
-    if checker.collides(&gripper.boxes(opening, 0.0), &q).is_some() {
-        return Outcome::Collision;
-    }
-    let Ok(settled) = close_and_settle(
-        mesh,
-        gripper,
-        &q,
-        opening,
-        p.mu,
-        crate::grasp::PATCH_TOLERANCE,
-        MAX_TURN,
-    ) else {
-        return Outcome::Missed;
+    let closure = match settle_at(mesh, checker, gripper, &q, opening, p) {
+        Ok(c) => c,
+        Err(o) => return o,
     };
-    if !settled.stable {
-        return Outcome::Slip;
-    }
-    let closure = settled.closure;
-    // Turning the object toward the palm may have brought the two together.
-    if settled.turned > 0.0 {
-        let palm = gripper.boxes(closure.closed_opening, 0.0)[2];
-        if checker.box_collides(&palm, &closure.pose).is_some() {
-            return Outcome::Collision;
-        }
-    }
     match hold(&closure, p) {
         Hold::Holds(_) => Outcome::Lifts,
         Hold::Slips => Outcome::Slip,
