@@ -178,7 +178,7 @@ impl ComputePool {
         families.jobs_in_flight.inc();
         families.queued.inc();
         self.pool.spawn(move || {
-            let _in_flight = Dec(&families.jobs_in_flight);
+            let in_flight = Dec(&families.jobs_in_flight);
             families.queued.dec();
             if tx.is_closed() {
                 return;
@@ -186,6 +186,9 @@ impl ComputePool {
             let on_thread = OnThread::start(&families.running);
             let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
             families.job_done(op, on_thread.finish(), out.is_err());
+            // The job is over before its result is out: whoever awaits it sees the gauges
+            // settled (they read one job too many in between otherwise).
+            drop(in_flight);
             let _ = tx.send(out);
         });
         match rx.await {
