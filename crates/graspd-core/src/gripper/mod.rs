@@ -28,4 +28,4 @@ pub use collision::{
 };
 pub use error::GripperError;
 pub use geometry::{GripperBox, Part};
-pub use spec::{Gripper, DEFAULT_PREGRASP_CLEARANCE};
+pub use spec::{Gripper, DEFAULT_PREGRASP_CLEARANCE, MAX_GRIPPER_LENGTH};

@@ -6,6 +6,10 @@ use serde::{Deserialize, Serialize};
 
 use super::error::GripperError;
 
+/// The largest gripper length accepted (m): 1 m. Every dimension of a parallel-jaw gripper is
+/// well below it; a larger value is a dimension given in millimetres.
+pub const MAX_GRIPPER_LENGTH: f64 = 1.0;
+
 /// Default [`Gripper::pregrasp_clearance`]: 5 mm on each side.
 pub const DEFAULT_PREGRASP_CLEARANCE: f64 = 0.005;
 
@@ -89,7 +93,8 @@ impl Gripper {
     }
 
     /// Checks every field: a non-empty name; finite sizes, all positive except
-    /// `min_opening` and `pregrasp_clearance` (>= 0); `min_opening <= max_opening`;
+    /// `min_opening` and `pregrasp_clearance` (>= 0), none over [`MAX_GRIPPER_LENGTH`] (a
+    /// dimension given in millimetres); `min_opening <= max_opening`;
     /// `0 <= contact_depth < finger_length`; a positive finite `max_grip_force` if given.
     ///
     /// # Errors
@@ -126,6 +131,22 @@ impl Gripper {
         for (field, v) in positive {
             if !(v.is_finite() && v > 0.0) {
                 return Err(bad(field, v, "a finite length > 0 m".into()));
+            }
+        }
+        // Lengths are metres: a parallel-jaw gripper is well under a metre in every dimension,
+        // so a larger value is almost surely millimetres.
+        let depth = [("contact_depth", self.contact_depth)];
+        for &(field, v) in non_negative.iter().chain(&positive).chain(&depth) {
+            if v > MAX_GRIPPER_LENGTH {
+                return Err(bad(
+                    field,
+                    v,
+                    format!(
+                        "a length in metres, at most {MAX_GRIPPER_LENGTH} m (in millimetres, {} would be {} m)",
+                        crate::number::Short(v),
+                        crate::number::Short(v / 1000.0)
+                    ),
+                ));
             }
         }
         if self.min_opening > self.max_opening {

@@ -155,6 +155,21 @@ fn invalid_grippers_are_rejected_with_the_field_named() {
     let mut g = sawyer();
     g.finger_length = -0.25;
     assert!(g.validate().unwrap_err().to_string().contains("-0.25"));
+
+    // Dimensions in millimetres (the Sawyer's 85 mm opening, 105 mm fingers) are refused,
+    // with the reading in metres suggested; one metre is the bound.
+    let mut g = sawyer();
+    g.max_opening = 85.0;
+    g.finger_length = 105.0;
+    let err = g.validate().unwrap_err();
+    let msg = err.to_string();
+    assert_eq!(invalid_field(err), "max_opening", "{msg}");
+    assert!(msg.contains("metres") && msg.contains("0.085 m"), "{msg}");
+    let mut g = sawyer();
+    g.palm_width = graspd_core::gripper::MAX_GRIPPER_LENGTH;
+    g.validate().unwrap();
+    g.palm_width = 1.5;
+    assert_eq!(invalid_field(g.validate().unwrap_err()), "palm_width");
 }
 
 #[test]
