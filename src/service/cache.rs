@@ -8,14 +8,15 @@ use graspd_core::mesh::Mesh;
 use std::sync::Arc;
 
 /// Heap bytes of a parsed mesh, linear in its vertices and triangles: 92 B per vertex and
-/// 268 B per triangle, as counted by a global allocator over boxes, spheres and cylinders of
+/// 360 B per triangle, as counted by a global allocator over boxes, spheres and cylinders of
 /// 768 to 12,288 triangles (`tests/cache_weight.rs`, which keeps this within -20 %/+25 % of
-/// the truth): the vertices, triangles, normals, areas and adjacency of [`Mesh`], and parry's
-/// copy of them with its BVH and topology.
+/// the truth): the vertices, triangles, normals, areas, adjacency and surface tree (the
+/// contact patches' node sums, ~90 B per triangle) of [`Mesh`], and parry's copy of them with
+/// its BVH and topology.
 pub fn mesh_weight(mesh: &Mesh) -> u64 {
     let v = mesh.vertices().len() as u64;
     let t = mesh.triangles().len() as u64;
-    1024 + v * 92 + t * 268
+    1024 + v * 92 + t * 360
 }
 
 /// A bounded cache of parsed meshes by id, counting its hits and misses.

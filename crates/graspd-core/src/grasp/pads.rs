@@ -23,7 +23,11 @@
 //! [`PATCH_TOLERANCE`] of the pad face, inside the pad rectangle and facing the pad (each
 //! nearby triangle clipped to that slab), with its area, centroid and its bounds across the
 //! pad. A face-on pad presses anywhere within its patch's bounds; a pad on its edge presses
-//! at the touched point.
+//! at the touched point. The patch is summed over the mesh's surface tree, whose nodes carry
+//! their area, centroid and normal cone: a node wholly inside the pad's footprint and the slab,
+//! facing the pad and inside the bounds found so far counts whole, so a flat face split into
+//! thousands of triangles costs its rim's triangles, not all of them. The first touch is
+//! searched to [`RIM_EPS`] (1 nm): on a face square to the pad every point ties.
 //!
 //! The contacts the mechanics use lie on the **squeeze line**: the pads push toward each
 //! other along the closing axis, so the force between them runs along that axis through
@@ -39,7 +43,7 @@ use crate::gripper::{Gripper, GripperBox};
 use crate::mechanics::contact::Contact;
 use crate::mesh::Mesh;
 use nalgebra::{Isometry3, Point3, Vector3};
-use parry3d_f64::partitioning::{BvhLeafCost, BvhNode, TraversalAction};
+use parry3d_f64::partitioning::{BvhLeafCost, BvhNode};
 
 use super::pose::PoseError;
 
@@ -174,7 +178,7 @@ pub fn close_pads(
         // The object's outward contact normal: the pad's own (reversed) where the pad's face
         // bears on the surface, the touched triangle's where the pad's rim does.
         let touch_normal = if hit.rim {
-            tip_pose.rotation * hit.normal
+            tip_pose.rotation * hit.normal.normalize()
         } else {
             -dir
         };
@@ -405,7 +409,7 @@ struct Patch {
     cradled: bool,
 }
 
-/// Numerical slack (m) for "on the pad's rim".
+/// Numerical slack (m) for "on the pad's rim", and to which the first touch is searched.
 const RIM_EPS: f64 = 1e-9;
 
 /// One finger's sweep, in the tip frame: the pad rectangle `|x| <= half_width`,
@@ -437,7 +441,8 @@ struct SweepHit {
     point: Point3<f64>,
     /// Whether it is on the pad's rim (rather than inside its face).
     rim: bool,
-    /// The triangle's outward normal (tip frame).
+    /// The triangle's outward normal (tip frame; not normalised, its length is twice the
+    /// area).
     normal: Vector3<f64>,
     /// Whether the triangle faces away from the pad (the finger is behind the surface).
     from_behind: bool,
@@ -488,10 +493,15 @@ impl Sweep {
         (m - r, m + r)
     }
 
-    /// The interval of `s` a BVH node can hold, or `None` when it misses the pad's footprint.
-    fn node_s(&self, node: &BvhNode) -> Option<(f64, f64)> {
-        let (lo, hi) = (node.mins().coords, node.maxs().coords);
-        let (c, h) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
+    /// The intervals of tip-frame x and z and of `s` a world box (corners `lo`, `hi`) can
+    /// hold, or `None` when it misses the pad's footprint.
+    #[allow(clippy::type_complexity)]
+    fn box_extent(
+        &self,
+        lo: &Point3<f64>,
+        hi: &Point3<f64>,
+    ) -> Option<([f64; 2], [f64; 2], (f64, f64))> {
+        let (c, h) = ((lo.coords + hi.coords) * 0.5, (hi.coords - lo.coords) * 0.5);
         let (x0, x1) = self.project(0, &c, &h);
         let (z0, z1) = self.project(2, &c, &h);
         if x1 < -self.half_width || x0 > self.half_width || z1 < self.z.0 || z0 > self.z.1 {
@@ -502,7 +512,13 @@ impl Sweep {
             self.side * (y0 - self.face_y),
             self.side * (y1 - self.face_y),
         );
-        Some((a.min(b), a.max(b)))
+        Some(([x0, x1], [z0, z1], (a.min(b), a.max(b))))
+    }
+
+    /// The interval of `s` a BVH node can hold, or `None` when it misses the pad's footprint.
+    fn node_s(&self, node: &BvhNode) -> Option<(f64, f64)> {
+        self.box_extent(&node.mins(), &node.maxs())
+            .map(|(_, _, s)| s)
     }
 
     /// Triangle `i` of `mesh` in the tip frame, with its outward normal (not normalised: its
@@ -542,17 +558,32 @@ impl Sweep {
             planes[5] = (1, ya.max(yb), -1.0);
             n = 6;
         }
-        let planes = &planes[..n];
+        // Only the planes that cut the triangle cut what is left of it (a convex part of
+        // it); one with the whole triangle outside leaves nothing.
+        let mut cutting = [(0, 0.0, 0.0); 6];
+        let mut m = 0;
+        for &(axis, bound, sign) in &planes[..n] {
+            let outside = tri
+                .iter()
+                .filter(|p| sign * (p[axis] - bound) < 0.0)
+                .count();
+            match outside {
+                0 => {}
+                3 => return 0,
+                _ => {
+                    cutting[m] = (axis, bound, sign);
+                    m += 1;
+                }
+            }
+        }
         out[..3].copy_from_slice(tri);
-        let inside = |p: &Point3<f64>| planes.iter().all(|&(a, b, sg)| sg * (p[a] - b) >= 0.0);
-        if tri.iter().all(inside) {
+        if m == 0 {
             return 3;
         }
-        // Ping-pong between `out` and a scratch buffer: each plane clips one into the other;
-        // an even number of planes leaves the result in `out`.
+        // Ping-pong between `out` and a scratch buffer: each plane clips one into the other.
         let mut scratch = [Point3::origin(); POLY];
         let mut len = 3;
-        for (k, &(axis, bound, sign)) in planes.iter().enumerate() {
+        for (k, &(axis, bound, sign)) in cutting[..m].iter().enumerate() {
             len = if k % 2 == 0 {
                 clip(out, len, &mut scratch, axis, bound, sign)
             } else {
@@ -562,51 +593,73 @@ impl Sweep {
                 return 0;
             }
         }
+        if m % 2 == 1 {
+            out[..len].copy_from_slice(&scratch[..len]);
+        }
         len
     }
 
-    /// Where the sweep first meets triangle `i`, if within its travel.
+    /// Where the sweep first meets triangle `i` of `mesh`, if within its travel.
     fn hit_triangle(&self, mesh: &Mesh, i: u32) -> Option<SweepHit> {
-        let (tri, normal) = self.triangle(mesh, i)?;
-        let normal = normal.try_normalize(0.0)?;
+        let (tri, n) = self.triangle(mesh, i)?;
+        let n2 = n.norm_squared();
+        if n2 <= 0.0 || n2.is_nan() {
+            return None;
+        }
         let mut poly = [Point3::origin(); POLY];
-        let len = self.clip(&tri, None, &mut poly);
+        let len = if tri.iter().all(|p| self.in_footprint(p)) {
+            poly[..3].copy_from_slice(&tri);
+            3
+        } else {
+            self.clip(&tri, None, &mut poly)
+        };
         if len == 0 {
             return None;
         }
-        let s_of = |p: &Point3<f64>| self.side * (p.y - self.face_y);
-        let (mut best, mut s_max) = (0, f64::MIN);
-        for k in 0..len {
-            let s = s_of(&poly[k]);
-            if s < s_of(&poly[best]) {
-                best = k;
+        let (mut best, mut s_min, mut s_max) = (0, f64::MAX, f64::MIN);
+        for (k, p) in poly[..len].iter().enumerate() {
+            let s = self.s_of(p);
+            if s < s_min {
+                (best, s_min) = (k, s);
             }
             s_max = s_max.max(s);
         }
-        let s = s_of(&poly[best]);
-        if s_max < -self.thickness || s > self.travel_max {
+        if s_max < -self.thickness || s_min > self.travel_max {
             return None;
         }
         let p = poly[best];
         let rim = p.x.abs() >= self.half_width - RIM_EPS
             || p.z <= self.z.0 + RIM_EPS
             || p.z >= self.z.1 - RIM_EPS;
+        let toward = n.y * self.side;
         Some(SweepHit {
-            s,
+            s: s_min,
             point: p,
             rim,
-            normal,
-            from_behind: normal.y * self.side > 1e-9,
+            normal: n,
+            from_behind: toward > 0.0 && toward * toward > 1e-18 * n2,
         })
     }
 
-    /// The first touch of the sweep on `mesh` (best-first over the BVH).
+    /// How far ahead of the pad face a tip-frame point is (m).
+    fn s_of(&self, p: &Point3<f64>) -> f64 {
+        self.side * (p.y - self.face_y)
+    }
+
+    /// Whether a tip-frame point lies in the pad's footprint (its rectangle seen along y).
+    fn in_footprint(&self, p: &Point3<f64>) -> bool {
+        p.x.abs() <= self.half_width && p.z >= self.z.0 && p.z <= self.z.1
+    }
+
+    /// The first touch of the sweep on `mesh` (best-first over the BVH). Touches within
+    /// [`RIM_EPS`] of the nearest found so far are not searched for (on a face parallel to
+    /// the pad every point ties).
     fn first_touch(&self, mesh: &Mesh) -> Option<SweepHit> {
         let bvh = mesh.trimesh().bvh();
         bvh.find_best(
             self.travel_max + RIM_EPS,
             |node, _| match self.node_s(node) {
-                Some((s0, s1)) if s1 >= -self.thickness => s0,
+                Some((s0, s1)) if s1 >= -self.thickness => s0 + RIM_EPS,
                 _ => f64::MAX,
             },
             |leaf, _| self.hit_triangle(mesh, leaf),
@@ -615,29 +668,146 @@ impl Sweep {
     }
 
     /// The contact patch when the pad face has travelled `travel`: the surface facing the pad
-    /// within [`PATCH_TOLERANCE`] of its face.
+    /// within [`PATCH_TOLERANCE`] of its face. Over the mesh's surface tree: a node inside the
+    /// pad's footprint and the slab whose normals all face the pad counts whole (its area and
+    /// centroid), once the patch's bounds and thirds already cover its box; other nodes are
+    /// opened down to their triangles, each clipped to the footprint and the slab.
     fn patch(&self, mesh: &Mesh, travel: f64) -> Option<Patch> {
+        let tree = &mesh.surface_tree;
         let range = (travel - PATCH_TOLERANCE, travel + PATCH_TOLERANCE);
-        let (mut area, mut centroid) = (0.0, Vector3::zeros());
-        let (mut min, mut max) = (Vector3::repeat(f64::MAX), Vector3::repeat(f64::MIN));
-        // Which thirds of the pad the touching surface reaches, across x and along z.
-        let (w, (z0, z1)) = (self.half_width, self.z);
-        let thirds = |lo: f64, hi: f64, a: f64, b: f64| {
-            let t = (b - a) / 3.0;
-            [lo <= a + t, hi >= a + t && lo <= b - t, hi >= b - t]
-        };
-        let (mut across, mut along) = ([false; 3], [false; 3]);
-        let mut poly = [Point3::origin(); POLY];
-        let mut visit = |i: u32| {
-            let Some((tri, n)) = self.triangle(mesh, i) else {
-                return;
+        let mut sum = PatchSum::new(self, range);
+        // The sweep's direction in the object frame; a triangle faces the pad when its normal
+        // is more than acos(1e-6) from it (as in `PatchSum::triangle`).
+        let ahead = self.axes[1] * self.side;
+        let facing = std::f64::consts::FRAC_PI_2 - 1e-6 - 1e-9;
+        let mut whole: Vec<(usize, [f64; 4])> = Vec::new();
+        let mut stack: Vec<usize> = Vec::with_capacity(64);
+        if !tree.nodes.is_empty() {
+            stack.push(0);
+        }
+        while let Some(i) = stack.pop() {
+            let node = &tree.nodes[i];
+            let Some(([x0, x1], [z0, z1], (s0, s1))) = self.box_extent(&node.mins, &node.maxs)
+            else {
+                continue;
             };
-            // Only surface facing the pad can touch it (a face perpendicular to the pad that
-            // ends at its edge lies in the slab too, but does not touch it).
-            if n.y * self.side >= -1e-6 * n.norm() {
-                return;
+            if s1 < range.0 || s0 > range.1 {
+                continue;
             }
-            let len = self.clip(&tri, Some(range), &mut poly);
+            let inside = x0 >= -self.half_width
+                && x1 <= self.half_width
+                && z0 >= self.z.0
+                && z1 <= self.z.1
+                && s0 >= range.0
+                && s1 <= range.1;
+            if inside && node.axis.dot(&-ahead).clamp(-1.0, 1.0).acos() + node.spread < facing {
+                whole.push((i, [x0, x1, z0, z1]));
+            } else if node.count > 0 {
+                let first = node.first as usize;
+                for &t in &tree.order[first..first + node.count as usize] {
+                    sum.triangle(self, mesh, t);
+                }
+            } else {
+                stack.push(node.right as usize);
+                stack.push(i + 1);
+            }
+        }
+        for (i, bounds) in whole {
+            if sum.covers(&bounds) {
+                let node = &tree.nodes[i];
+                sum.area += node.area;
+                sum.centroid +=
+                    self.to_tip * (node.moment - node.area * self.pose.translation.vector);
+            } else {
+                for &t in tree.triangles_of(i) {
+                    sum.triangle(self, mesh, t);
+                }
+            }
+        }
+        sum.finish()
+    }
+}
+
+/// The contact patch being summed (tip frame).
+struct PatchSum {
+    range: (f64, f64),
+    area: f64,
+    /// Σ area · centroid.
+    centroid: Vector3<f64>,
+    min: Vector3<f64>,
+    max: Vector3<f64>,
+    /// Which thirds of the pad the touching surface reaches, across x and along z.
+    across: [bool; 3],
+    along: [bool; 3],
+    /// The pad's `[-w, w]` across and `[z0, z1]` along.
+    pad: [f64; 4],
+}
+
+impl PatchSum {
+    fn new(sweep: &Sweep, range: (f64, f64)) -> Self {
+        PatchSum {
+            range,
+            area: 0.0,
+            centroid: Vector3::zeros(),
+            min: Vector3::repeat(f64::MAX),
+            max: Vector3::repeat(f64::MIN),
+            across: [false; 3],
+            along: [false; 3],
+            pad: [-sweep.half_width, sweep.half_width, sweep.z.0, sweep.z.1],
+        }
+    }
+
+    /// Which thirds of `[a, b]` the interval `[lo, hi]` reaches.
+    fn thirds(lo: f64, hi: f64, a: f64, b: f64) -> [bool; 3] {
+        let t = (b - a) / 3.0;
+        [lo <= a + t, hi >= a + t && lo <= b - t, hi >= b - t]
+    }
+
+    /// Whether surface within the tip-frame box `[x0, x1, z0, z1]` would change neither the
+    /// bounds nor the thirds reached.
+    fn covers(&self, b: &[f64; 4]) -> bool {
+        let within = |seen: &[bool; 3], now: [bool; 3]| seen.iter().zip(now).all(|(s, n)| *s || !n);
+        b[0] >= self.min.x
+            && b[1] <= self.max.x
+            && b[2] >= self.min.z
+            && b[3] <= self.max.z
+            && within(
+                &self.across,
+                Self::thirds(b[0], b[1], self.pad[0], self.pad[1]),
+            )
+            && within(
+                &self.along,
+                Self::thirds(b[2], b[3], self.pad[2], self.pad[3]),
+            )
+    }
+
+    /// Adds the part of triangle `t` facing the pad inside its footprint and the slab.
+    fn triangle(&mut self, sweep: &Sweep, mesh: &Mesh, t: u32) {
+        let Some((tri, n)) = sweep.triangle(mesh, t) else {
+            return;
+        };
+        // Only surface facing the pad can touch it (a face perpendicular to the pad that ends
+        // at its edge lies in the slab too, but does not touch it).
+        if n.y * sweep.side >= -1e-6 * n.norm() {
+            return;
+        }
+        let range = self.range;
+        let whole = tri.iter().all(|p| {
+            let s = sweep.s_of(p);
+            sweep.in_footprint(p) && s >= range.0 && s <= range.1
+        });
+        let (lo, hi) = if whole {
+            let [a, b, c] = tri;
+            let da = 0.5 * n.norm();
+            self.area += da;
+            self.centroid += da * (a.coords + b.coords + c.coords) / 3.0;
+            (
+                a.coords.inf(&b.coords).inf(&c.coords),
+                a.coords.sup(&b.coords).sup(&c.coords),
+            )
+        } else {
+            let mut poly = [Point3::origin(); POLY];
+            let len = sweep.clip(&tri, Some(range), &mut poly);
             if len < 3 {
                 return;
             }
@@ -648,40 +818,38 @@ impl Sweep {
             for k in 1..len - 1 {
                 let (b, c) = (poly[k].coords - a0, poly[k + 1].coords - a0);
                 let da = 0.5 * unit.dot(&b.cross(&c)).abs();
-                area += da;
-                centroid += da * (a0 + (b + c) / 3.0);
+                self.area += da;
+                self.centroid += da * (a0 + (b + c) / 3.0);
             }
             let (mut lo, mut hi) = (Vector3::repeat(f64::MAX), Vector3::repeat(f64::MIN));
             for p in &poly[..len] {
                 lo = lo.inf(&p.coords);
                 hi = hi.sup(&p.coords);
             }
-            for (seen, now) in across.iter_mut().zip(thirds(lo.x, hi.x, -w, w)) {
-                *seen |= now;
-            }
-            for (seen, now) in along.iter_mut().zip(thirds(lo.z, hi.z, z0, z1)) {
-                *seen |= now;
-            }
-            min = min.inf(&lo);
-            max = max.sup(&hi);
+            (lo, hi)
         };
-        mesh.trimesh()
-            .bvh()
-            .traverse(|node| match self.node_s(node) {
-                Some((s0, s1)) if s1 >= range.0 && s0 <= range.1 => {
-                    if let Some(leaf) = node.leaf_data() {
-                        visit(leaf);
-                    }
-                    TraversalAction::Continue
-                }
-                _ => TraversalAction::Prune,
-            });
+        let (p, seen) = (self.pad, Self::thirds(lo.x, hi.x, self.pad[0], self.pad[1]));
+        for (s, now) in self.across.iter_mut().zip(seen) {
+            *s |= now;
+        }
+        for (s, now) in self
+            .along
+            .iter_mut()
+            .zip(Self::thirds(lo.z, hi.z, p[2], p[3]))
+        {
+            *s |= now;
+        }
+        self.min = self.min.inf(&lo);
+        self.max = self.max.sup(&hi);
+    }
+
+    fn finish(self) -> Option<Patch> {
         let bridges = |t: [bool; 3]| t[0] && t[2] && !t[1];
-        (area > 0.0).then(|| Patch {
-            area,
-            centroid: Point3::from(centroid / area),
-            bounds: [min.x, max.x, min.z, max.z],
-            cradled: bridges(across) || bridges(along),
+        (self.area > 0.0).then(|| Patch {
+            area: self.area,
+            centroid: Point3::from(self.centroid / self.area),
+            bounds: [self.min.x, self.max.x, self.min.z, self.max.z],
+            cradled: bridges(self.across) || bridges(self.along),
         })
     }
 }
@@ -960,5 +1128,80 @@ mod tests {
             assert!((a.patch.area - b.patch.area).abs() < 1e-6 * a.patch.area.max(1e-9));
             assert!((a.travel - b.travel).abs() < 1e-7);
         }
+    }
+
+    /// The first touch by brute force: every triangle of the mesh, none skipped by a tree.
+    fn brute_touch(m: &Mesh, sweep: &Sweep) -> Option<f64> {
+        (0..m.triangles().len() as u32)
+            .filter_map(|t| sweep.hit_triangle(m, t))
+            .map(|h| h.s)
+            .min_by(f64::total_cmp)
+    }
+
+    /// The patch at `travel` by brute force: every triangle of the mesh.
+    fn brute_patch(m: &Mesh, sweep: &Sweep, travel: f64) -> Option<Patch> {
+        let mut sum = PatchSum::new(sweep, (travel - PATCH_TOLERANCE, travel + PATCH_TOLERANCE));
+        for t in 0..m.triangles().len() as u32 {
+            sum.triangle(sweep, m, t);
+        }
+        sum.finish()
+    }
+
+    #[test]
+    fn the_touch_and_patch_from_the_trees_are_those_of_every_triangle() {
+        // Flat faces split into many triangles (the patch counts nodes whole) and a curved
+        // surface, at tip poses turned a little off the faces and exactly square to them.
+        use rand::{Rng, SeedableRng};
+        let split = mesh(crate::shapes::box_mesh_subdivided(
+            Vector3::new(0.05, 0.04, 0.06),
+            23,
+        ));
+        let pawn = mesh(crate::shapes::pawn());
+        let g = franka();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut compared = 0;
+        for (m, centre) in [(&split, [0.0, 0.0, 0.03]), (&pawn, [0.0, 0.0, 0.03])] {
+            for k in 0..40 {
+                let tilt = if k % 4 == 0 { 0.0 } else { 0.15 };
+                let mut r = || rng.random_range(-1.0..1.0) * tilt;
+                let y = Vector3::new(1.0, r(), r());
+                let z = Vector3::new(r(), r(), -1.0);
+                let z = (z - y.normalize() * y.normalize().dot(&z)).normalize();
+                let c = [
+                    centre[0] + 0.01 * r(),
+                    centre[1] + 0.01 * r(),
+                    centre[2] + 0.01 * r(),
+                ];
+                let p = pose(c, y, z);
+                let opening = 0.08;
+                let boxes = g.boxes(opening, 0.0);
+                let travel_max = (opening - g.min_opening) / 2.0;
+                for (finger, b) in boxes[..2].iter().enumerate() {
+                    let sweep = Sweep::new(&p, b, finger, opening, travel_max);
+                    let s = brute_touch(m, &sweep);
+                    let hit = sweep.first_touch(m);
+                    assert_eq!(hit.is_some(), s.is_some());
+                    let (Some(hit), Some(s)) = (hit, s) else {
+                        continue;
+                    };
+                    assert!((hit.s - s).abs() <= 2.0 * RIM_EPS, "{} vs {s}", hit.s);
+                    let (got, want) = (sweep.patch(m, hit.s), brute_patch(m, &sweep, hit.s));
+                    match (got, want) {
+                        (Some(a), Some(b)) => {
+                            assert!((a.area - b.area).abs() <= 1e-9 * b.area.max(1e-12));
+                            assert!((a.centroid - b.centroid).norm() < 1e-9);
+                            for (x, y) in a.bounds.iter().zip(b.bounds) {
+                                assert!((x - y).abs() < 1e-12, "{:?} vs {:?}", a.bounds, b.bounds);
+                            }
+                            assert_eq!(a.cradled, b.cradled);
+                            compared += 1;
+                        }
+                        (None, None) => {}
+                        (a, b) => panic!("{:?} vs {:?}", a.map(|p| p.area), b.map(|p| p.area)),
+                    }
+                }
+            }
+        }
+        assert!(compared > 100, "{compared}");
     }
 }

@@ -11,6 +11,7 @@ use super::mass::{mass_properties, MassProperties};
 use super::raw::RawMesh;
 use super::repair::{flush_tiny, repair, RepairOptions};
 use super::report::{thousands, units_warning, BoundingBox, MeshReport};
+use super::surface_tree::SurfaceTree;
 use super::topology::EdgeTable;
 
 /// A repaired triangle mesh in metres: welded, without degenerate (repeated-vertex) or duplicate
@@ -31,6 +32,8 @@ pub struct Mesh {
     /// Triangles around each vertex: `vertex_triangles[offsets[v]..offsets[v + 1]]`.
     pub(crate) vertex_offsets: Vec<u32>,
     pub(crate) vertex_triangles: Vec<u32>,
+    /// The triangles' tree with per-node area, centroid and normal cone (for contact patches).
+    pub(crate) surface_tree: SurfaceTree,
     mass: MassProperties,
     report: MeshReport,
     repair_warnings: Vec<String>,
@@ -256,6 +259,7 @@ impl Mesh {
             warnings,
         };
 
+        let surface_tree = SurfaceTree::new(&vertices, &triangles, &normals, &areas);
         let trimesh = TriMesh::with_flags(vertices, triangles, TriMeshFlags::ORIENTED)
             .map_err(|_| MeshError::AllDegenerate { dropped: 0 })?;
         Ok(Mesh {
@@ -265,6 +269,7 @@ impl Mesh {
             cumulative_area,
             vertex_offsets,
             vertex_triangles,
+            surface_tree,
             mass,
             report,
             repair_warnings,

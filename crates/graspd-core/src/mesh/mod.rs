@@ -25,6 +25,7 @@ mod raw;
 mod repair;
 mod report;
 mod sample;
+pub(crate) mod surface_tree;
 mod topology;
 mod units;
 mod weld;
