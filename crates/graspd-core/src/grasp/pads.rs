@@ -303,6 +303,36 @@ pub fn closed_width(
     Some(width)
 }
 
+/// [`closed_width`] when it is less than `below` (m), else `None`: each finger's sweep stops
+/// as soon as it meets the surface too early for the width to get below that.
+fn closed_width_below(
+    mesh: &Mesh,
+    gripper: &Gripper,
+    tip_pose: &Isometry3<f64>,
+    opening: f64,
+    below: f64,
+) -> Option<f64> {
+    if !(opening.is_finite() && opening > 0.0) {
+        return None;
+    }
+    let boxes = gripper.boxes(opening, 0.0);
+    let travel_max = ((opening - gripper.min_opening.max(0.0)) / 2.0).max(0.0);
+    // The width is below `below` when the two travels add up to more than `opening - below`.
+    let mut need = opening - below;
+    let mut width = opening;
+    for (finger, b) in boxes[..2].iter().enumerate() {
+        let rest = if finger == 0 { travel_max } else { 0.0 };
+        let sweep = Sweep::new(tip_pose, b, finger, opening, travel_max);
+        let hit = sweep.first_touch_beyond(mesh, need - rest)?;
+        if hit.s < 0.0 || hit.from_behind {
+            return None;
+        }
+        width -= hit.s;
+        need -= hit.s;
+    }
+    (width < below).then_some(width)
+}
+
 /// Turning steps of the settling descent (rad), coarse to fine.
 const SETTLE_STEPS: [f64; 3] = [0.1, 0.05, 0.02];
 
@@ -357,16 +387,21 @@ pub fn close_and_settle(
     let mut level = 0;
     while level < SETTLE_STEPS.len() {
         let step = SETTLE_STEPS[level];
-        let best = [Vector3::x(), -Vector3::x(), Vector3::z(), -Vector3::z()]
-            .iter()
-            .filter_map(|axis| {
-                let turn = nalgebra::UnitQuaternion::from_scaled_axis(pose.rotation * axis * step);
-                let next = Isometry3::rotation_wrt_point(turn, centre) * pose;
-                closed_width(mesh, gripper, &next, opening).map(|w| (w, next))
-            })
-            .min_by(|x, y| x.0.total_cmp(&y.0));
+        // The neighbouring orientation of least closed width, if it narrows the jaws by more
+        // than the resistance: each turn is only closed far enough to know whether it beats
+        // that and the best before it (the first of equals is kept).
+        let enough = width - resist * step - 1e-9;
+        let mut best: Option<(f64, Isometry3<f64>)> = None;
+        for axis in [Vector3::x(), -Vector3::x(), Vector3::z(), -Vector3::z()] {
+            let turn = nalgebra::UnitQuaternion::from_scaled_axis(pose.rotation * axis * step);
+            let next = Isometry3::rotation_wrt_point(turn, centre) * pose;
+            let below = best.map_or(enough, |(w, _)| w.min(enough));
+            if let Some(w) = closed_width_below(mesh, gripper, &next, opening, below) {
+                best = Some((w, next));
+            }
+        }
         match best {
-            Some((w, next)) if w < width - resist * step - 1e-9 => {
+            Some((w, next)) => {
                 turned += step;
                 if turned > max_turn {
                     return Ok(Settled {
@@ -665,6 +700,27 @@ impl Sweep {
             |leaf, _| self.hit_triangle(mesh, leaf),
         )
         .map(|(_, hit)| hit)
+    }
+
+    /// [`Sweep::first_touch`] when it lies beyond `floor` (m of travel), else `None`: the
+    /// search stops at the first touch found at or before `floor`.
+    fn first_touch_beyond(&self, mesh: &Mesh, floor: f64) -> Option<SweepHit> {
+        let early = std::cell::Cell::new(false);
+        let (_, hit) = mesh.trimesh().bvh().find_best(
+            self.travel_max + RIM_EPS,
+            |node, _| match self.node_s(node) {
+                Some((s0, s1)) if s1 >= -self.thickness && !early.get() => s0 + RIM_EPS,
+                _ => f64::MAX,
+            },
+            |leaf, _| {
+                let hit = self.hit_triangle(mesh, leaf)?;
+                if hit.s <= floor {
+                    early.set(true);
+                }
+                Some(hit)
+            },
+        )?;
+        (!early.get()).then_some(hit)
     }
 
     /// The contact patch when the pad face has travelled `travel`: the surface facing the pad
@@ -1203,5 +1259,34 @@ mod tests {
             }
         }
         assert!(compared > 100, "{compared}");
+    }
+
+    #[test]
+    fn the_width_below_a_bound_is_the_closed_width_when_below_it() {
+        use rand::{Rng, SeedableRng};
+        let pawn = mesh(crate::shapes::pawn());
+        let g = franka();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (mut below, mut above) = (0, 0);
+        for _ in 0..300 {
+            let mut r = || rng.random_range(-1.0..1.0);
+            let y = Vector3::new(1.0, 0.3 * r(), 0.3 * r()).normalize();
+            let z = Vector3::new(0.3 * r(), 0.3 * r(), -1.0);
+            let z = z - y * y.dot(&z);
+            let p = pose([0.005 * r(), 0.005 * r(), 0.03 + 0.02 * r()], y, z);
+            let Some(w) = closed_width(&pawn, &g, &p, 0.08) else {
+                continue;
+            };
+            for bound in [w - 0.003, w - 1e-7, w, w + 1e-7, w + 0.003, 0.1] {
+                let got = closed_width_below(&pawn, &g, &p, 0.08, bound);
+                assert_eq!(got, (w < bound).then_some(w), "width {w}, bound {bound}");
+                if got.is_some() {
+                    below += 1;
+                } else {
+                    above += 1;
+                }
+            }
+        }
+        assert!(below > 100 && above > 100, "{below} {above}");
     }
 }
