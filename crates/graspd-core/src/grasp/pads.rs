@@ -454,8 +454,10 @@ const RIM_EPS: f64 = 1e-9;
 /// translated along its own axis first meets anything with its leading face).
 struct Sweep {
     pose: Isometry3<f64>,
-    /// The tip frame's axes in the object frame (columns of the rotation).
+    /// The tip frame's axes in the object frame (columns of the rotation) and their absolute
+    /// values.
     axes: [Vector3<f64>; 3],
+    abs_axes: [Vector3<f64>; 3],
     /// Object frame to tip frame: the transposed rotation.
     to_tip: nalgebra::Matrix3<f64>,
     face_y: f64,
@@ -499,14 +501,12 @@ impl Sweep {
     ) -> Self {
         let side = if finger == 0 { 1.0 } else { -1.0 };
         let r = pose.rotation.to_rotation_matrix();
+        let axes: [Vector3<f64>; 3] = std::array::from_fn(|k| r.matrix().column(k).into());
         Sweep {
             pose: *pose,
             to_tip: r.matrix().transpose(),
-            axes: [
-                r.matrix().column(0).into(),
-                r.matrix().column(1).into(),
-                r.matrix().column(2).into(),
-            ],
+            abs_axes: axes.map(|u| u.abs()),
+            axes,
             face_y: -side * opening / 2.0,
             side,
             half_width: b.half_extents.x,
@@ -522,9 +522,8 @@ impl Sweep {
     /// The interval of tip-frame coordinate `k` over a world box (centre `c`, half extents
     /// `h`).
     fn project(&self, k: usize, c: &Vector3<f64>, h: &Vector3<f64>) -> (f64, f64) {
-        let u = &self.axes[k];
-        let m = u.dot(&(c - self.pose.translation.vector));
-        let r = u.abs().dot(h);
+        let m = self.axes[k].dot(&(c - self.pose.translation.vector));
+        let r = self.abs_axes[k].dot(h);
         (m - r, m + r)
     }
 
@@ -550,10 +549,27 @@ impl Sweep {
         Some(([x0, x1], [z0, z1], (a.min(b), a.max(b))))
     }
 
-    /// The interval of `s` a BVH node can hold, or `None` when it misses the pad's footprint.
-    fn node_s(&self, node: &BvhNode) -> Option<(f64, f64)> {
-        self.box_extent(&node.mins(), &node.maxs())
-            .map(|(_, _, s)| s)
+    /// The first-touch search's cost of a BVH node: the least `s` it can hold plus
+    /// [`RIM_EPS`], or `f64::MAX` when it cannot hold a touch better than `best` (or one at
+    /// all: behind the finger, or outside the pad's footprint).
+    fn node_cost(&self, node: &BvhNode, best: f64) -> f64 {
+        let (lo, hi) = (node.mins().coords, node.maxs().coords);
+        let (c, h) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
+        let (y0, y1) = self.project(1, &c, &h);
+        let (a, b) = (
+            self.side * (y0 - self.face_y),
+            self.side * (y1 - self.face_y),
+        );
+        let (s0, s1) = (a.min(b), a.max(b));
+        if s1 < -self.thickness || s0 + RIM_EPS >= best {
+            return f64::MAX;
+        }
+        let (x0, x1) = self.project(0, &c, &h);
+        let (z0, z1) = self.project(2, &c, &h);
+        if x1 < -self.half_width || x0 > self.half_width || z1 < self.z.0 || z0 > self.z.1 {
+            return f64::MAX;
+        }
+        s0 + RIM_EPS
     }
 
     /// Triangle `i` of `mesh` in the tip frame, with its outward normal (not normalised: its
@@ -693,10 +709,7 @@ impl Sweep {
         let bvh = mesh.trimesh().bvh();
         bvh.find_best(
             self.travel_max + RIM_EPS,
-            |node, _| match self.node_s(node) {
-                Some((s0, s1)) if s1 >= -self.thickness => s0 + RIM_EPS,
-                _ => f64::MAX,
-            },
+            |node, best| self.node_cost(node, best),
             |leaf, _| self.hit_triangle(mesh, leaf),
         )
         .map(|(_, hit)| hit)
@@ -708,9 +721,12 @@ impl Sweep {
         let early = std::cell::Cell::new(false);
         let (_, hit) = mesh.trimesh().bvh().find_best(
             self.travel_max + RIM_EPS,
-            |node, _| match self.node_s(node) {
-                Some((s0, s1)) if s1 >= -self.thickness && !early.get() => s0 + RIM_EPS,
-                _ => f64::MAX,
+            |node, best| {
+                if early.get() {
+                    f64::MAX
+                } else {
+                    self.node_cost(node, best)
+                }
             },
             |leaf, _| {
                 let hit = self.hit_triangle(mesh, leaf)?;
