@@ -1076,3 +1076,42 @@ fn coordinates_beyond_a_kilometre_are_refused() {
         Err(MeshError::OutOfBounds { limit, .. }) if limit == graspd_core::mesh::MAX_COORDINATE
     ));
 }
+
+#[test]
+fn parts_far_apart_are_solids_with_their_own_inertia() {
+    // Two 5 cm cubes 100 m apart along z (issue: hardening, item 6): each part is judged by
+    // its own size, not the bounding box of both.
+    let a = 0.05;
+    let mut two = box_mesh(a, a, a);
+    let other = box_mesh(a, a, a);
+    let n = two.vertices.len() as u32;
+    two.vertices.extend(
+        other
+            .vertices
+            .iter()
+            .map(|p| p + Vector3::new(0.0, 0.0, 100.0)),
+    );
+    two.triangles.extend(
+        other
+            .triangles
+            .iter()
+            .map(|t| [t[0] + n, t[1] + n, t[2] + n]),
+    );
+    let m = mesh(two);
+    let r = m.report();
+    assert_eq!(r.components, 2);
+    assert!(m.mass_properties().solid);
+    assert!(
+        !r.warnings.iter().any(|w| w.contains("encloses no volume")),
+        "{:?}",
+        r.warnings
+    );
+    assert!((r.volume - 2.0 * a.powi(3)).abs() < 1e-15, "{}", r.volume);
+    // About the common centre: a²/6 per kg about z; 50 m off it along z for x and y.
+    assert!(
+        (r.inertia[2][2] - a * a / 6.0).abs() < 1e-12,
+        "{:?}",
+        r.inertia
+    );
+    assert!((r.inertia[0][0] - (a * a / 6.0 + 2500.0)).abs() < 1e-9);
+}
