@@ -65,7 +65,8 @@ pub struct Args {
     /// Largest number of grasps in one score request.
     #[arg(long, env = "GRASPD_MAX_GRASPS", default_value_t = 10_000)]
     pub max_grasps: usize,
-    /// Largest Monte Carlo sample count of robust force closure in one request.
+    /// Largest Monte Carlo sample count per grasp of robust force closure (`samples`) and of
+    /// lift probability (`lift.samples`).
     #[arg(long, env = "GRASPD_MAX_SAMPLES", default_value_t = graspd_core::score::MAX_SAMPLES)]
     pub max_samples: usize,
     /// Largest number of candidates of one plan.

@@ -11,7 +11,8 @@ use std::time::{Duration, Instant};
 /// [`graspd_core::mesh::MeshLimits`] (`ServiceConfig::mesh_limits`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RequestLimits {
-    /// Monte Carlo samples of robust force closure (`settings.samples`, `score.samples`).
+    /// Monte Carlo samples per grasp of robust force closure (`settings.samples`,
+    /// `score.samples`) and of lift probability (`lift.samples`).
     pub max_samples: usize,
     /// Candidates of one plan.
     pub max_candidates: usize,
@@ -79,6 +80,9 @@ impl RequestLimits {
         s: &graspd_core::score::ScoreSettings,
     ) -> Result<(), ServiceError> {
         self.check_samples(s.samples)?;
+        // Lift probability's samples are as costly as robust force closure's (more: each
+        // closes and settles the pads), under the same cap.
+        self.check_samples(s.lift.samples)?;
         self.check_d_theta(&format!("{prefix}.approach_d_theta"), s.approach_d_theta)
     }
 
@@ -146,5 +150,16 @@ mod tests {
         assert!(l.check_d_theta("d_theta", f64::NAN).is_ok());
         let e = l.check_grasps(l.max_grasps_per_request + 1).unwrap_err();
         assert!(e.to_string().contains("max_grasps_per_request"), "{e}");
+        let small = RequestLimits {
+            max_samples: 1000,
+            ..l
+        };
+        let mut settings = graspd_core::score::ScoreSettings::default();
+        assert!(small.check_score_settings("settings", &settings).is_ok());
+        settings.lift.samples = 5000;
+        let e = small
+            .check_score_settings("settings", &settings)
+            .unwrap_err();
+        assert!(e.to_string().contains("max_samples"), "{e}");
     }
 }

@@ -4,6 +4,7 @@ use super::types::{ItemError, ScoreItem, ScoreRequest};
 use super::{ErrorKind, RequestContext, Service, ServiceError, Ticket};
 use crate::telemetry::Op;
 use futures::stream::{BoxStream, FuturesUnordered, Stream, StreamExt};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -15,7 +16,9 @@ impl Service {
     /// finished ones; dropping the stream stops it.
     ///
     /// The stream's guarantee: it ends after one item per grasp, or with one error (at the
-    /// deadline no more grasps are started and it ends with `Err(DeadlineExceeded)`; if the
+    /// deadline no more grasps are started, those being scored stop (no further metric or
+    /// Monte Carlo sample: [`graspd_core::score::score_spec_until`]), and it ends with
+    /// `Err(DeadlineExceeded)`; if the
     /// scoring stopped short for any other reason, with `Err(Internal)`). Adapters only
     /// convert it.
     pub async fn score(
@@ -43,7 +46,11 @@ impl Service {
         let in_flight = self.inner.config.score_in_flight.max(1);
         let (tx, rx) = tokio::sync::mpsc::channel::<Result<ScoreItem, ServiceError>>(in_flight);
         let this = self.clone();
+        // Raised at the deadline, or when the client is gone: the grasps being scored stop
+        // (no further metric, no further Monte Carlo samples) and free the pool.
+        let stop = StopOnDrop(Arc::new(AtomicBool::new(false)));
         tokio::spawn(async move {
+            let stop = stop;
             let mut grasps = req.grasps.into_iter().enumerate();
             let mut running = FuturesUnordered::new();
             let timer = tokio::time::sleep_until(deadline);
@@ -53,18 +60,20 @@ impl Service {
                     let Some((i, spec)) = grasps.next() else {
                         break;
                     };
-                    let (mesh, settings) = (mesh.clone(), settings.clone());
+                    let (mesh, settings, flag) = (mesh.clone(), settings.clone(), stop.0.clone());
                     let job = pool.run(Op::Score, move || {
-                        graspd_core::score::score_spec(&mesh, &spec, i, &settings)
+                        graspd_core::score::score_spec_until(&mesh, &spec, i, &settings, &flag)
                     });
                     running.push(async move { (i, job.await) });
                 }
                 let next = tokio::select! {
                     n = running.next() => Some(n),
                     () = &mut timer => None,
+                    () = tx.closed() => break,
                 };
                 let Some(next) = next else {
-                    // Dropping the jobs not started yet skips them.
+                    // Dropping the jobs not started yet skips them; those running stop.
+                    stop.0.store(true, Ordering::Relaxed);
                     drop(running);
                     let _ = tx.send(Err(this.deadline_exceeded(start))).await;
                     break;
@@ -100,6 +109,15 @@ impl Service {
         });
         // The stream holds the ticket: it is released when the stream ends or is dropped.
         Ok(complete_or_error(rx, ticket, expected).boxed())
+    }
+}
+
+/// Raises its flag when dropped (the scoring task ended, however it ended).
+struct StopOnDrop(Arc<AtomicBool>);
+
+impl Drop for StopOnDrop {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
     }
 }
 

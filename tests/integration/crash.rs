@@ -135,7 +135,22 @@ async fn kill_9_during_uploads_loses_nothing_acknowledged() {
         "too few uploads completed to mean anything"
     );
     let s = ServerProcess::spawn(store.path(), &["--no-preload"]);
-    assert_eq!(listed(&client, &s).await, acknowledged);
+    // As at the start of each round: every acknowledged mesh, and at most the one upload the
+    // last kill cut between its commit and its answer.
+    let ids = listed(&client, &s).await;
+    assert!(
+        acknowledged.is_subset(&ids),
+        "lost {:?}",
+        acknowledged.difference(&ids).collect::<Vec<_>>()
+    );
+    let unacknowledged: Vec<&String> = ids.difference(&acknowledged).collect();
+    assert!(
+        unacknowledged.len() <= 1,
+        "unacknowledged meshes visible: {unacknowledged:?}"
+    );
+    for id in &ids {
+        assert!(readable(&client, &s, id).await, "{id} unreadable");
+    }
     let staging = std::fs::read_dir(store.path().join("staging"))
         .unwrap()
         .count();

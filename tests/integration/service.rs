@@ -454,6 +454,57 @@ async fn dropping_a_plan_stream_frees_the_pool() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_score_past_its_deadline_stops_the_grasps_it_is_scoring() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = service(dir.path());
+    let info = s
+        .upload_bytes(meta("box.obj"), box_obj(), ctx())
+        .await
+        .unwrap();
+    let bb = info.report.bounding_box;
+    let z = (bb.min[2] + bb.max[2]) / 2.0;
+    // Two grasps whose lift probability at a million samples each takes seconds of both
+    // threads; the request gives up after 300 ms.
+    let grasps = vec![
+        GraspSpec {
+            contacts: Some(vec![[bb.min[0], 0.0, z], [bb.max[0], 0.0, z]]),
+            ..GraspSpec::default()
+        };
+        2
+    ];
+    let mut settings = ScoreSettings {
+        metrics: vec![Metric::LiftProbability],
+        ..ScoreSettings::default()
+    };
+    settings.lift.samples = graspd_core::score::MAX_SAMPLES;
+    let deadline = RequestContext::with_timeout(Duration::from_millis(300));
+    let t0 = Instant::now();
+    let items: Vec<_> = s
+        .score(
+            ScoreRequest {
+                mesh_id: Some(info.id),
+                grasps,
+                settings,
+            },
+            &deadline,
+        )
+        .await
+        .unwrap()
+        .collect()
+        .await;
+    let e = items.last().unwrap().as_ref().unwrap_err();
+    assert_eq!(e.kind().name(), "deadline_exceeded", "{e}");
+    // The grasps being scored stop too: the pool is free soon after the answer.
+    while s.telemetry().compute.jobs_in_flight.get() != 0 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(3),
+            "the grasps of the expired score still hold the pool"
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn unknown_and_malformed_ids() {
     let dir = tempfile::tempdir().unwrap();
     let s = service(dir.path());

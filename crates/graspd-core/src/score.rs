@@ -9,13 +9,16 @@ use crate::mechanics::forces::ForceProblem;
 use crate::mechanics::friction_cone::{ConeKind, FrictionCone};
 use crate::mechanics::grasp_map::GraspMap;
 use crate::mesh::Mesh;
+use crate::metrics::montecarlo::NEVER;
 use crate::metrics::{
-    ferrari_canny_exact, ferrari_canny_sampled, force_closure, gravity_resistance,
-    lift_probability, line_test, robust_force_closure, ClosureFailure, ExactFerrariCanny,
-    GravityResistance, LiftParams, LiftProbability, RobustForceClosure, RobustMode, RobustParams,
+    ferrari_canny_exact, ferrari_canny_sampled_until, force_closure, gravity_resistance,
+    lift_probability_until, line_test, robust_force_closure_until, ClosureFailure,
+    ExactFerrariCanny, GravityResistance, LiftParams, LiftProbability, RobustForceClosure,
+    RobustMode, RobustParams,
 };
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// A grasp quality metric.
@@ -616,8 +619,31 @@ pub fn score_spec(
     index: usize,
     s: &ScoreSettings,
 ) -> Result<GraspScore, GraspError> {
+    score_spec_until(mesh, spec, index, s, &NEVER)
+}
+
+/// [`score_spec`] that stops once `stop` is raised: no further metric is started and the
+/// Monte Carlo metrics stop drawing samples, so the result is then incomplete and to be
+/// discarded (a caller raises `stop` at its deadline or when its client has gone).
+///
+/// # Errors
+/// As [`score_spec`].
+pub fn score_spec_until(
+    mesh: &Mesh,
+    spec: &GraspSpec,
+    index: usize,
+    s: &ScoreSettings,
+    stop: &AtomicBool,
+) -> Result<GraspScore, GraspError> {
     let grasp = spec.resolve(mesh, s.default_opening, &s.pad_gripper())?;
-    Ok(score_grasp(mesh, &grasp, index, s))
+    Ok(score_grasp_until(
+        mesh,
+        &grasp,
+        index,
+        s,
+        &s.pad_gripper(),
+        stop,
+    ))
 }
 
 /// Computes `s.metrics` for `grasp` on `mesh` (settings assumed validated), with the pads
@@ -635,6 +661,18 @@ pub fn score_grasp_by(
     index: usize,
     s: &ScoreSettings,
     gripper: &Gripper,
+) -> GraspScore {
+    score_grasp_until(mesh, grasp, index, s, gripper, &NEVER)
+}
+
+/// [`score_grasp_by`] that stops once `stop` is raised (see [`score_spec_until`]).
+pub fn score_grasp_until(
+    mesh: &Mesh,
+    grasp: &Grasp,
+    index: usize,
+    s: &ScoreSettings,
+    gripper: &Gripper,
+    stop: &AtomicBool,
 ) -> GraspScore {
     let cone = s.friction_cone();
     let com = mesh.mass_properties().center_of_mass;
@@ -671,6 +709,9 @@ pub fn score_grasp_by(
     );
     timing.insert("setup", t.elapsed().as_secs_f64());
     for m in &s.metrics {
+        if stop.load(Ordering::Relaxed) {
+            break;
+        }
         let t = Instant::now();
         match m {
             Metric::ForceClosure => {
@@ -709,7 +750,8 @@ pub fn score_grasp_by(
                 out.gravity = Some(gr);
             }
             Metric::FerrariCanny => {
-                out.ferrari_canny = Some(ferrari_canny_sampled(&problem, s.samples, s.seed).value);
+                out.ferrari_canny =
+                    Some(ferrari_canny_sampled_until(&problem, s.samples, s.seed, stop).value);
             }
             Metric::FerrariCannyExact => {
                 let e = ferrari_canny_exact(&problem, s.exact_tolerance, EXACT_FC_BUDGET);
@@ -717,29 +759,31 @@ pub fn score_grasp_by(
                 out.ferrari_canny_exact_detail = Some(e);
             }
             Metric::RobustForceClosure => {
-                out.robust_force_closure = Some(robust_force_closure(
+                out.robust_force_closure = Some(robust_force_closure_until(
                     mesh,
                     grasp,
                     gripper,
                     s.mu,
                     &s.robust_params(),
+                    stop,
                 ));
             }
             Metric::LiftProbability => {
                 let checker = CollisionChecker::new(mesh, s.support_plane.resolve(mesh, &up));
-                out.lift_probability = Some(lift_probability(
+                out.lift_probability = Some(lift_probability_until(
                     mesh,
                     &checker,
                     gripper,
                     &grasp.tip_pose,
                     grasp.opening,
                     &s.lift_params(mesh, gripper),
+                    stop,
                 ));
             }
         }
         timing.insert(m.name(), t.elapsed().as_secs_f64());
     }
-    if let Some(gripper) = &s.gripper {
+    if let Some(gripper) = s.gripper.as_ref().filter(|_| !stop.load(Ordering::Relaxed)) {
         let t = Instant::now();
         let p = ApproachParams {
             d_theta: s.approach_d_theta,

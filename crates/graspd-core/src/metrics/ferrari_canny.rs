@@ -7,12 +7,13 @@
 //! skipped; `Q = inf` if every sample is infeasible. The exact value is in
 //! [`super::ferrari_canny_exact`].
 
-use super::montecarlo::run_chunks;
+use super::montecarlo::{run_chunks_until, CHUNK, NEVER};
 use crate::mechanics::forces::ForceProblem;
 use crate::mechanics::wrench::Wrench;
 use rand::Rng;
 use rand_distr::StandardNormal;
 use serde::Serialize;
+use std::sync::atomic::AtomicBool;
 
 /// Result of [`ferrari_canny_sampled`].
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -48,7 +49,18 @@ pub fn ferrari_canny_sampled(
     samples: usize,
     seed: u64,
 ) -> SampledFerrariCanny {
-    let parts = run_chunks(samples, seed, SALT, |rng, _, count| {
+    ferrari_canny_sampled_until(problem, samples, seed, &NEVER)
+}
+
+/// [`ferrari_canny_sampled`] that stops drawing wrenches once `stop` is raised (its result
+/// is then to be discarded; see [`run_chunks_until`]).
+pub fn ferrari_canny_sampled_until(
+    problem: &ForceProblem,
+    samples: usize,
+    seed: u64,
+    stop: &AtomicBool,
+) -> SampledFerrariCanny {
+    let parts = run_chunks_until(CHUNK, samples, seed, SALT, stop, |rng, _, count| {
         let mut best = (f64::NEG_INFINITY, None, 0usize);
         for _ in 0..count {
             let w = random_unit_wrench(rng);

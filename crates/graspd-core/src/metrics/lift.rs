@@ -36,7 +36,7 @@
 //! default 20 rad/s², the fastest joint acceleration of a Franka arm), whose load on the
 //! object is `m α × (c - o)` and `I_c α`. Masses in kg, lengths in m, forces in N.
 
-use super::montecarlo::{chunk_rng, run_chunks_of};
+use super::montecarlo::{chunk_rng, run_chunks_until, NEVER};
 use super::stats::wilson95;
 use crate::grasp::{close_and_settle, PadClosure};
 use crate::gripper::{CollisionChecker, Gripper};
@@ -45,6 +45,7 @@ use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3
 use rand::Rng;
 use rand_distr::StandardNormal;
 use serde::Serialize;
+use std::sync::atomic::AtomicBool;
 
 /// Parameters of [`lift_probability`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -439,9 +440,30 @@ pub fn lift_probability(
     opening: f64,
     p: &LiftParams,
 ) -> LiftProbability {
-    let chunks = run_chunks_of(LIFT_CHUNK, p.samples, p.seed, SALT, |rng, _, count| {
-        tally((0..count).map(|_| sample(mesh, checker, gripper, pose, opening, p, rng)))
-    });
+    lift_probability_until(mesh, checker, gripper, pose, opening, p, &NEVER)
+}
+
+/// [`lift_probability`] that stops drawing samples once `stop` is raised (its result is then
+/// to be discarded; see [`run_chunks_until`]).
+pub fn lift_probability_until(
+    mesh: &Mesh,
+    checker: &CollisionChecker,
+    gripper: &Gripper,
+    pose: &Isometry3<f64>,
+    opening: f64,
+    p: &LiftParams,
+    stop: &AtomicBool,
+) -> LiftProbability {
+    let chunks = run_chunks_until(
+        LIFT_CHUNK,
+        p.samples,
+        p.seed,
+        SALT,
+        stop,
+        |rng, _, count| {
+            tally((0..count).map(|_| sample(mesh, checker, gripper, pose, opening, p, rng)))
+        },
+    );
     let (successes, failures) = chunks
         .into_iter()
         .fold((0, LiftFailures::default()), |(k, f), (k2, f2)| {

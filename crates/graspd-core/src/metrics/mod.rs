@@ -10,14 +10,15 @@ pub mod montecarlo;
 pub mod robust;
 pub mod stats;
 
-pub use ferrari_canny::{ferrari_canny_sampled, SampledFerrariCanny};
+pub use ferrari_canny::{ferrari_canny_sampled, ferrari_canny_sampled_until, SampledFerrariCanny};
 pub use ferrari_canny_exact::{ferrari_canny_exact, ExactFerrariCanny};
 pub use force_closure::{force_closure, line_test, ClosureFailure, ForceClosure};
 pub use gravity::{gravity_resistance, FingerForce, GravityResistance};
 pub use lift::{
-    hold, lift_probability, lift_successes, nominal_lift, Hold, LiftFailures, LiftParams,
-    LiftProbability,
+    hold, lift_probability, lift_probability_until, lift_successes, nominal_lift, Hold,
+    LiftFailures, LiftParams, LiftProbability,
 };
 pub use robust::{
-    robust_force_closure, robust_successes, RobustForceClosure, RobustMode, RobustParams,
+    robust_force_closure, robust_force_closure_until, robust_successes, RobustForceClosure,
+    RobustMode, RobustParams,
 };

@@ -5,6 +5,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Samples per chunk (the unit of parallel work and of RNG streams).
 pub const CHUNK: usize = 64;
@@ -33,13 +34,38 @@ where
     T: Send,
     F: Fn(&mut ChaCha8Rng, usize, usize) -> T + Sync,
 {
+    run_chunks_until(chunk, samples, seed, salt, &NEVER, f)
+}
+
+/// A stop flag never raised: for computations that run to the end.
+pub static NEVER: AtomicBool = AtomicBool::new(false);
+
+/// [`run_chunks_of`] that can be stopped: a chunk that starts after `stop` is raised runs
+/// `f` with a count of 0. A stopped run counts fewer samples than `samples`, and its result
+/// is to be discarded (the caller raised `stop` because it no longer wants it).
+pub fn run_chunks_until<T, F>(
+    chunk: usize,
+    samples: usize,
+    seed: u64,
+    salt: u64,
+    stop: &AtomicBool,
+    f: F,
+) -> Vec<T>
+where
+    T: Send,
+    F: Fn(&mut ChaCha8Rng, usize, usize) -> T + Sync,
+{
     let chunk = chunk.max(1);
     let chunks = samples.div_ceil(chunk);
     (0..chunks)
         .into_par_iter()
         .map(|c| {
             let start = c * chunk;
-            let count = chunk.min(samples - start);
+            let count = if stop.load(Ordering::Relaxed) {
+                0
+            } else {
+                chunk.min(samples - start)
+            };
             let mut rng = chunk_rng(seed, salt, c);
             f(&mut rng, start, count)
         })

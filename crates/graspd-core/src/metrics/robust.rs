@@ -12,7 +12,7 @@
 //!   both contacts and normals; a pad that misses counts as a failure.
 
 use super::force_closure::line_test_passes;
-use super::montecarlo::run_chunks;
+use super::montecarlo::{run_chunks_until, CHUNK, NEVER};
 use super::stats::wilson95;
 use crate::grasp::{close_pads, Grasp};
 use crate::gripper::Gripper;
@@ -21,6 +21,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rand::Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::AtomicBool;
 
 /// What is perturbed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -191,12 +192,32 @@ pub fn robust_force_closure(
     mu: f64,
     params: &RobustParams,
 ) -> RobustForceClosure {
+    robust_force_closure_until(mesh, grasp, gripper, mu, params, &NEVER)
+}
+
+/// [`robust_force_closure`] that stops drawing samples once `stop` is raised (its result is
+/// then to be discarded; see [`run_chunks_until`]).
+pub fn robust_force_closure_until(
+    mesh: &Mesh,
+    grasp: &Grasp,
+    gripper: &Gripper,
+    mu: f64,
+    params: &RobustParams,
+    stop: &AtomicBool,
+) -> RobustForceClosure {
     let cos_half = mu.atan().cos();
-    let counts = run_chunks(params.samples, params.seed, SALT, |rng, _, count| {
-        (0..count)
-            .filter(|_| sample_ok(mesh, grasp, gripper, cos_half, params, rng))
-            .count()
-    });
+    let counts = run_chunks_until(
+        CHUNK,
+        params.samples,
+        params.seed,
+        SALT,
+        stop,
+        |rng, _, count| {
+            (0..count)
+                .filter(|_| sample_ok(mesh, grasp, gripper, cos_half, params, rng))
+                .count()
+        },
+    );
     let successes: usize = counts.iter().sum();
     let n = params.samples;
     RobustForceClosure {
