@@ -57,7 +57,7 @@ pub struct UploadParams {
     operation_id = "upload_mesh",
     params(UploadParams),
     request_body(
-        description = "The mesh file's bytes (OBJ, STL, PLY or OFF), streamed; any Content-Type is accepted",
+        description = "The mesh file's bytes (OBJ, STL, PLY or OFF), streamed; any Content-Type but a multipart form is accepted",
         content(("application/octet-stream"))
     ),
     responses(
@@ -68,6 +68,7 @@ pub struct UploadParams {
         (status = 413, description = "The file exceeds `max_mesh_bytes`, `max_triangles` or `max_vertices`", body = Problem, content_type = "application/problem+json"),
         (status = 429, description = "The compute pool is full (`max_queue`): retry after `Retry-After` seconds", body = Problem, content_type = "application/problem+json"),
         (status = 504, description = "The deadline (`timeout_ms` or the server's default) passed before the mesh was parsed", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "The body is a multipart form (`curl -F`): send the file's own bytes (`curl --data-binary @FILE`)", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "The bytes are not a usable mesh (empty, wrong format, unparsable, degenerate)", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "The mesh store is unavailable", body = Problem, content_type = "application/problem+json"),
         (status = 500, description = "A bug", body = Problem, content_type = "application/problem+json"),
@@ -83,6 +84,18 @@ pub async fn upload_mesh(
     let mut chunks = body
         .into_data_stream()
         .map(|chunk| chunk.map_err(body_error));
+    let multipart = headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|v| {
+            v.trim_start()
+                .to_ascii_lowercase()
+                .starts_with("multipart/")
+        });
+    if multipart {
+        drain(&mut chunks).await;
+        return Err(Problem::multipart_upload());
+    }
     let stored = match UploadMeta::parse(q.name, q.format.as_deref(), q.units.as_deref()) {
         Ok(meta) => app.service.upload_mesh(meta, &mut chunks, &ctx).await,
         Err(e) => Err(e),

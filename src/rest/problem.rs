@@ -103,6 +103,15 @@ impl Problem {
         )
     }
 
+    /// 415 for a mesh upload sent as a multipart form (`curl -F`) instead of the file's bytes.
+    pub fn multipart_upload() -> Self {
+        Self::new(
+            ErrorKind::UnsupportedMediaType,
+            "send the mesh file's own bytes as the body, not a multipart form: \
+             curl --data-binary @FILE (not -F file=@FILE)",
+        )
+    }
+
     /// A problem for an error response that is not one yet (`detail` from its body, if any).
     fn from_status(
         status: StatusCode,

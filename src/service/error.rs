@@ -46,7 +46,8 @@ pub enum ErrorKind {
     Internal,
     /// A REST route that does not accept the request's method.
     MethodNotAllowed,
-    /// A REST request body that is not JSON.
+    /// A REST request body of the wrong kind: not JSON where JSON is expected, or a
+    /// multipart form where a file's own bytes are.
     UnsupportedMediaType,
 }
 

@@ -327,6 +327,34 @@ async fn upload_errors_are_problem_documents() {
     assert_eq!(p["field"], "units");
     let p = problem(s.upload("?colour=red", mesh_bytes("box.obj")).await, 400).await;
     assert!(p["detail"].as_str().unwrap().contains("colour"), "{p}");
+    // A multipart form (`curl -F file=@box.obj`) is refused with how to send the bytes.
+    let boundary = "graspd-test-boundary";
+    let mut form = format!(
+        "--{boundary}\r\nContent-Disposition: form-data; name=\"file\"; filename=\"box.obj\"\r\n\r\n"
+    )
+    .into_bytes();
+    form.extend(mesh_bytes("box.obj"));
+    form.extend(format!("\r\n--{boundary}--\r\n").into_bytes());
+    let r = s
+        .http
+        .post(s.url("/v1/meshes"))
+        .header(
+            CONTENT_TYPE,
+            format!("multipart/form-data; boundary={boundary}"),
+        )
+        .body(form)
+        .send()
+        .await
+        .unwrap();
+    let p = problem(r, 415).await;
+    assert_eq!(
+        p["type"],
+        "https://graspd.dev/problems/unsupported_media_type"
+    );
+    assert!(
+        p["detail"].as_str().unwrap().contains("--data-binary"),
+        "{p}"
+    );
     // Nothing was stored.
     assert_eq!(s.list_all(100).await.len(), preloaded());
     s.stop().await;

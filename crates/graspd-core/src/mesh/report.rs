@@ -90,12 +90,12 @@ pub(crate) fn units_warning(largest_extent: f64) -> Option<String> {
             .map(|(u, _)| u)
             .unwrap_or("mm");
         Some(format!(
-            "bounding box is {} m across: were the units {guess}? (use --units {guess})",
+            "bounding box is {} m across: were the units {guess}? (give the file's units: `--units {guess}` on the command line, `?units={guess}` over REST, `units` in gRPC)",
             human(largest_extent)
         ))
     } else if largest_extent < 1e-3 {
         Some(format!(
-            "bounding box is only {} mm across: is the object really this small? (if the file is in metres, do not pass --units mm/cm/in)",
+            "bounding box is only {} mm across: is the object really this small? (if the file is in metres, give no units or units m)",
             human(largest_extent * 1e3)
         ))
     } else {

@@ -673,7 +673,8 @@ fn large_box_warns_about_units() {
         m.report()
             .warnings
             .iter()
-            .any(|w| w == "bounding box is 40 m across: were the units mm? (use --units mm)"),
+            .any(|w| w
+                == "bounding box is 40 m across: were the units mm? (give the file's units: `--units mm` on the command line, `?units=mm` over REST, `units` in gRPC)"),
         "{:?}",
         m.report().warnings
     );
