@@ -147,8 +147,11 @@ pub fn run(a: Args) -> Result<(), CliError> {
         )?;
         return Ok(());
     }
-    if let Some(r) = result.reason {
-        outln!("no grasp found: {}", r.message())?;
+    for w in &result.warnings {
+        outln!("warning: {w}")?;
+    }
+    if let Some(m) = &result.message {
+        outln!("no grasp found: {m}")?;
     }
     let rows: Vec<Vec<String>> = result
         .grasps

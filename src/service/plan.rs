@@ -44,6 +44,7 @@ impl Service {
         let cancel = Arc::new(AtomicBool::new(false));
         let (q, c) = (queue.clone(), cancel.clone());
         let req = call.request;
+        let mesh_id = call.mesh_id.clone();
         let pool = self.inner.pool.clone();
         let job = async move {
             pool.run(Op::Plan, move || {
@@ -66,8 +67,11 @@ impl Service {
                 };
                 match graspd_core::planner::plan(&mesh, &req, &on_event, &c) {
                     Ok(r) => q.close_with(PlanStreamEvent::Summary(Box::new(PlanSummary {
+                        mesh_id,
+                        metric: r.metric,
                         grasps: r.grasps.len(),
-                        message: r.reason.map(|x| x.message().to_string()),
+                        message: r.message,
+                        warnings: r.warnings,
                         reason: r.reason,
                         stats: r.stats,
                         gripper: r.gripper,

@@ -285,14 +285,24 @@ pub enum PlanStreamEvent {
 /// The closing event of a plan.
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct PlanSummary {
+    /// The mesh planned on (its id).
+    #[schema(value_type = String)]
+    pub mesh_id: MeshId,
+    /// The metric that ranked the grasps.
+    pub metric: graspd_core::score::Metric,
     /// Grasps returned (each was streamed before the summary).
     pub grasps: usize,
     /// Why there are none, when there are none.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reason: Option<EmptyReason>,
-    /// The reason as a sentence.
+    /// The reason as a sentence (with the object's size when it is far outside the
+    /// gripper's opening range).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub message: Option<String>,
+    /// What to know about the plan: the mesh's units warning, when its size suggests the
+    /// file was read in the wrong units.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
     /// Counts and timings.
     pub stats: PlanStats,
     /// The gripper used.

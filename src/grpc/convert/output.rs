@@ -264,6 +264,18 @@ fn phase(p: PlanPhase) -> proto::PlanPhase {
     }
 }
 
+fn metric(m: graspd_core::score::Metric) -> proto::Metric {
+    use graspd_core::score::Metric as M;
+    match m {
+        M::ForceClosure => proto::Metric::ForceClosure,
+        M::GravityResistance => proto::Metric::GravityResistance,
+        M::FerrariCanny => proto::Metric::FerrariCanny,
+        M::FerrariCannyExact => proto::Metric::FerrariCannyExact,
+        M::RobustForceClosure => proto::Metric::RobustForceClosure,
+        M::LiftProbability => proto::Metric::LiftProbability,
+    }
+}
+
 fn empty_reason(r: Option<EmptyReason>) -> proto::EmptyReason {
     match r {
         None => proto::EmptyReason::Unspecified,
@@ -329,6 +341,9 @@ fn summary(s: PlanSummary) -> proto::PlanSummary {
         grasps: s.grasps as u64,
         reason: empty_reason(s.reason) as i32,
         message: s.message,
+        mesh_id: s.mesh_id.to_string(),
+        metric: metric(s.metric) as i32,
+        warnings: s.warnings,
         stats: Some(stats(s.stats)),
         gripper: Some(gripper(s.gripper)),
         cancelled: s.cancelled,

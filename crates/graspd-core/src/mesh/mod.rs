@@ -39,6 +39,7 @@ pub use mesh::Mesh;
 pub use query::{RayHit, SurfacePoint};
 pub use raw::RawMesh;
 pub use repair::{RepairOptions, MAX_COORDINATE};
+pub(crate) use report::units_warning;
 pub use report::{BoundingBox, MeshReport};
 pub use units::{MeshLimits, Units};
 pub use write::{

@@ -746,14 +746,28 @@ pub fn plan(
         cancel,
     };
     let mut stats = PlanStats::default();
+    let extents = mesh.report().bounding_box.extents();
+    let warnings: Vec<String> =
+        crate::mesh::units_warning(extents.iter().copied().fold(0.0, f64::max))
+            .into_iter()
+            .collect();
     let finish = |grasps: Vec<PlannedGrasp>, reason: EmptyReason, mut stats: PlanStats| {
         stats.total_s = t0.elapsed().as_secs_f64();
+        let reason = grasps.is_empty().then_some(reason);
+        let message = reason.map(|r| {
+            let size = (r != EmptyReason::Cancelled)
+                .then(|| request::size_note(extents, &req.gripper))
+                .flatten();
+            match size {
+                Some(note) => format!("{}: {note}", r.message()),
+                None => r.message().to_string(),
+            }
+        });
         Ok(PlanResult {
-            reason: if grasps.is_empty() {
-                Some(reason)
-            } else {
-                None
-            },
+            reason,
+            message,
+            metric: req.metric,
+            warnings: warnings.clone(),
             grasps,
             gripper: req.gripper.clone(),
             stats,

@@ -433,12 +433,44 @@ pub struct PlanResult {
     pub grasps: Vec<PlannedGrasp>,
     /// Why there are none, when there are none.
     pub reason: Option<EmptyReason>,
+    /// The reason as a sentence, when there is one; for an object far outside the gripper's
+    /// opening range it says so, with the sizes.
+    pub message: Option<String>,
+    /// The metric that ranked the grasps.
+    pub metric: Metric,
+    /// What the caller should know about the plan: the mesh's units warning, when its size
+    /// suggests the file was read in the wrong units.
+    pub warnings: Vec<String>,
     /// The gripper used (so a client can rebuild its geometry).
     pub gripper: Gripper,
     /// Counts and timings.
     pub stats: PlanStats,
     /// Whether the plan was cancelled before it finished.
     pub cancelled: bool,
+}
+
+/// How far the object's size is outside the gripper's opening range (m), when it is far
+/// outside it: narrowest extent of the bounding box over twice the largest opening, or widest
+/// extent under half the smallest opening (> 0).
+pub(crate) fn size_note(extents: [f64; 3], gripper: &Gripper) -> Option<String> {
+    let narrowest = extents.iter().copied().fold(f64::INFINITY, f64::min);
+    let widest = extents.iter().copied().fold(0.0, f64::max);
+    let short = |x: f64| crate::number::Short(x).to_string();
+    if narrowest > 2.0 * gripper.max_opening {
+        Some(format!(
+            "the object is {} m across at its narrowest, more than twice the gripper's largest opening ({} m)",
+            short(narrowest),
+            short(gripper.max_opening)
+        ))
+    } else if gripper.min_opening > 0.0 && widest < gripper.min_opening / 2.0 {
+        Some(format!(
+            "the object is at most {} m across, less than half the gripper's smallest opening ({} m)",
+            short(widest),
+            short(gripper.min_opening)
+        ))
+    } else {
+        None
+    }
 }
 
 #[cfg(test)]

@@ -136,6 +136,47 @@ fn too_wide_object_gives_empty_result_with_reason() {
     assert!(r.grasps.is_empty());
     assert_eq!(r.reason, Some(EmptyReason::NoCandidatesInReach));
     assert_eq!(r.stats.sampled.kept, 0);
+    // About 0.2 m is over twice the Sawyer's 0.075 m opening: the message says so; the size
+    // suggests no other units.
+    let message = r.message.as_deref().unwrap();
+    assert!(
+        message.starts_with(EmptyReason::NoCandidatesInReach.message())
+            && message.ends_with(
+                "m across at its narrowest, more than twice the gripper's largest opening (0.075 m)"
+            ),
+        "{message}"
+    );
+    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+    assert_eq!(r.metric, Metric::LiftProbability);
+}
+
+#[test]
+fn a_mesh_read_in_the_wrong_units_says_so_in_the_plan() {
+    // A 4 x 5 x 6 cm box written in millimetres and read as metres: 40 m across.
+    let raw = graspd_core::shapes::box_mesh(Vector3::new(40.0, 50.0, 60.0));
+    let mesh = Mesh::from_raw(raw, &Default::default()).unwrap();
+    let r = run(&mesh, &request(50));
+    assert!(r.grasps.is_empty());
+    let message = r.message.as_deref().unwrap();
+    assert!(
+        message.starts_with(r.reason.unwrap().message())
+            && message.contains("the object is 40 m across at its narrowest"),
+        "{message}"
+    );
+    assert!(
+        r.warnings.iter().any(|w| w.contains("were the units mm?")),
+        "{:?}",
+        r.warnings
+    );
+    // In its units it plans, and says nothing.
+    let mesh = Mesh::from_raw(
+        graspd_core::shapes::box_mesh(Vector3::new(0.04, 0.05, 0.06)),
+        &Default::default(),
+    )
+    .unwrap();
+    let r = run(&mesh, &request(200));
+    assert!(!r.grasps.is_empty());
+    assert!(r.message.is_none() && r.warnings.is_empty(), "{r:?}");
 }
 
 #[test]
