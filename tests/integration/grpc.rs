@@ -673,6 +673,11 @@ async fn plan_grasps_on_the_pawn() {
     assert_eq!(summary.grasps as usize, grasps.len());
     assert!(!summary.cancelled);
     assert_eq!(summary.reason, proto::EmptyReason::Unspecified as i32);
+    // It names the mesh and the ranking metric (the default: lift probability); the pawn's
+    // size suggests no other units.
+    assert_eq!(summary.mesh_id, pawn.id);
+    assert_eq!(summary.metric, proto::Metric::LiftProbability as i32);
+    assert!(summary.warnings.is_empty(), "{:?}", summary.warnings);
     let gripper = summary.gripper.as_ref().unwrap();
     assert_eq!(gripper.name, "sawyer");
     assert_eq!(gripper.max_opening, Some(0.075));

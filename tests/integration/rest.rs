@@ -682,6 +682,9 @@ async fn plan_json_and_ndjson_on_the_pawn() {
     assert_eq!(summary["cancelled"], false);
     assert_eq!(summary["gripper"]["name"], "sawyer");
     assert_eq!(summary["stats"]["scored"], 200);
+    assert_eq!(summary["mesh_id"], id.as_str());
+    assert_eq!(summary["metric"], "lift_probability");
+    assert!(summary.get("warnings").is_none(), "{summary}");
 
     // The stream: progress first, the grasps rank 1..n, the summary last.
     let r = s
