@@ -71,6 +71,7 @@ pub struct UploadParams {
         (status = 415, description = "The body is a multipart form (`curl -F`): send the file's own bytes (`curl --data-binary @FILE`)", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "The bytes are not a usable mesh (empty, wrong format, unparsable, degenerate)", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "The mesh store is unavailable", body = Problem, content_type = "application/problem+json"),
+        (status = 507, description = "The mesh store's disk is full (the free space is named): nothing was stored", body = Problem, content_type = "application/problem+json"),
         (status = 500, description = "A bug", body = Problem, content_type = "application/problem+json"),
     )
 )]

@@ -49,6 +49,8 @@ pub enum ErrorKind {
     /// A REST request body of the wrong kind: not JSON where JSON is expected, or a
     /// multipart form where a file's own bytes are.
     UnsupportedMediaType,
+    /// The mesh store's disk is full: nothing was stored.
+    InsufficientStorage,
 }
 
 /// One row of the [`ErrorKind`] table.
@@ -67,7 +69,7 @@ pub struct KindCodes {
 
 impl ErrorKind {
     /// Every kind, in table order.
-    pub const ALL: [ErrorKind; 13] = [
+    pub const ALL: [ErrorKind; 14] = [
         Self::InvalidArgument,
         Self::InvalidMesh,
         Self::TooLarge,
@@ -81,6 +83,7 @@ impl ErrorKind {
         Self::Internal,
         Self::MethodNotAllowed,
         Self::UnsupportedMediaType,
+        Self::InsufficientStorage,
     ];
 
     /// The table: one row per kind.
@@ -159,6 +162,12 @@ impl ErrorKind {
                 "Unsupported media type",
                 Code::InvalidArgument,
                 H::UNSUPPORTED_MEDIA_TYPE,
+            ),
+            Self::InsufficientStorage => (
+                "insufficient_storage",
+                "Insufficient storage",
+                Code::ResourceExhausted,
+                H::INSUFFICIENT_STORAGE,
             ),
         };
         KindCodes {
@@ -275,6 +284,12 @@ pub enum ServiceError {
         /// What is unavailable.
         message: String,
     },
+    /// The mesh store's disk is full; nothing was stored.
+    #[error("insufficient storage: {message}")]
+    InsufficientStorage {
+        /// What could not be written, and the free space left.
+        message: String,
+    },
     /// Missing or wrong credentials.
     #[error("unauthenticated: {message}")]
     Unauthenticated {
@@ -317,6 +332,7 @@ impl ServiceError {
             Self::DeadlineExceeded { .. } => ErrorKind::DeadlineExceeded,
             Self::Cancelled => ErrorKind::Cancelled,
             Self::Unavailable { .. } => ErrorKind::Unavailable,
+            Self::InsufficientStorage { .. } => ErrorKind::InsufficientStorage,
             Self::Unauthenticated { .. } => ErrorKind::Unauthenticated,
             Self::Internal { .. } => ErrorKind::Internal,
         }

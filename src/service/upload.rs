@@ -76,12 +76,23 @@ impl Service {
             .staging_dir()
             .join(format!("upload-{}.tmp", uuid_like()));
         let mut staged = Staged(Some(path.clone()));
-        let mut file =
-            tokio::fs::File::create(&path)
-                .await
-                .map_err(|e| ServiceError::Unavailable {
-                    message: format!("cannot create a staging file: {e}"),
-                })?;
+        let staging_error = |what: &str, e: std::io::Error| {
+            if super::store::is_disk_full(&e) {
+                ServiceError::InsufficientStorage {
+                    message: format!(
+                        "cannot {what} the staging file: the disk is full ({}): {e}",
+                        super::store::free_space(&path)
+                    ),
+                }
+            } else {
+                ServiceError::Unavailable {
+                    message: format!("cannot {what} the staging file: {e}"),
+                }
+            }
+        };
+        let mut file = tokio::fs::File::create(&path)
+            .await
+            .map_err(|e| staging_error("create", e))?;
         let mut hasher = blake3::Hasher::new();
         let mut bytes = Vec::new();
         let mut body = std::pin::pin!(body);
@@ -97,14 +108,10 @@ impl Service {
             hasher.update(&chunk);
             file.write_all(&chunk)
                 .await
-                .map_err(|e| ServiceError::Unavailable {
-                    message: format!("cannot write the staging file: {e}"),
-                })?;
+                .map_err(|e| staging_error("write", e))?;
             bytes.extend_from_slice(&chunk);
         }
-        file.flush().await.map_err(|e| ServiceError::Unavailable {
-            message: format!("cannot write the staging file: {e}"),
-        })?;
+        file.flush().await.map_err(|e| staging_error("write", e))?;
         drop(file);
         if bytes.is_empty() {
             return Err(ServiceError::InvalidMesh {

@@ -184,6 +184,7 @@ mod tests {
     #[tokio::test]
     async fn the_store_usage_is_bounded() {
         let fail = || StoreError {
+            full: false,
             backend: "test".into(),
             message: "down".into(),
         };

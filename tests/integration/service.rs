@@ -504,6 +504,83 @@ async fn a_score_past_its_deadline_stops_the_grasps_it_is_scoring() {
     }
 }
 
+/// Unmounts a test's tmpfs when dropped.
+struct Unmount(std::path::PathBuf);
+
+impl Drop for Unmount {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_full_disk_refuses_uploads_with_insufficient_storage_and_leaves_nothing_behind() {
+    // The store on a 256 KiB tmpfs (issue: hardening, item 5).
+    if rustix::process::geteuid().as_raw() != 0 {
+        eprintln!("skipped: mounting a small tmpfs needs root");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let mounted = std::process::Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=256k", "tmpfs"])
+        .arg(dir.path())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !mounted {
+        eprintln!("skipped: cannot mount a tmpfs here");
+        return;
+    }
+    let _unmount = Unmount(dir.path().to_path_buf());
+    let s = service(dir.path());
+    let leftovers = || {
+        let names = |d: &str| -> Vec<String> {
+            std::fs::read_dir(dir.path().join(d))
+                .unwrap()
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect()
+        };
+        let meshes = names("meshes");
+        let staging = names("staging");
+        let bytes = meshes.iter().filter(|n| n.ends_with(".mesh")).count();
+        let records = meshes.iter().filter(|n| n.ends_with(".json")).count();
+        let other = meshes.len() - bytes - records;
+        (bytes, records, other, staging.len())
+    };
+    // Distinct meshes, large ones until the disk is full, then smaller ones (which may fit
+    // the staging write and not the record, or nothing at all).
+    let (mut stored, mut full) = (Vec::new(), 0);
+    for (k, n) in (0..60).map(|k| (k, if k < 30 { 12 } else { 1 + (k % 3) })) {
+        let mut raw = shapes::box_mesh_subdivided(Vector3::new(0.05, 0.04, 0.06), n);
+        for p in &mut raw.vertices {
+            p.x += 0.001 * k as f64;
+        }
+        let mut bytes = Vec::new();
+        write_obj(&raw, &mut bytes).unwrap();
+        match s.upload_bytes(meta("full.obj"), bytes, ctx()).await {
+            Ok(info) => stored.push(info.id),
+            Err(e) => {
+                assert_eq!(e.kind().name(), "insufficient_storage", "{e}");
+                assert!(e.to_string().contains("bytes free"), "{e}");
+                full += 1;
+            }
+        }
+        // Every stored mesh is whole (bytes and record), nothing else is left.
+        let (bytes, records, other, staging) = leftovers();
+        assert_eq!(
+            (bytes, records, other, staging),
+            (stored.len(), stored.len(), 0, 0)
+        );
+    }
+    assert!(
+        full > 0 && !stored.is_empty(),
+        "{full} refused, {} stored",
+        stored.len()
+    );
+    for id in &stored {
+        assert!(s.mesh(id, ctx()).await.is_ok(), "{id}");
+    }
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn unknown_and_malformed_ids() {
     let dir = tempfile::tempdir().unwrap();

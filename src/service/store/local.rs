@@ -25,6 +25,7 @@ impl LocalStore {
     pub fn open(root: impl AsRef<Path>) -> Result<Self, StoreError> {
         let root = root.as_ref().to_path_buf();
         let err = |m: String| StoreError {
+            full: false,
             backend: format!("local directory {}", root.display()),
             message: m,
         };
@@ -85,6 +86,7 @@ impl LocalStore {
 
     fn error(&self, message: impl Into<String>) -> StoreError {
         StoreError {
+            full: false,
             backend: self.describe(),
             message: message.into(),
         }
@@ -96,11 +98,18 @@ fn write_durable(dest: &Path, bytes: &[u8]) -> std::io::Result<()> {
     static N: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let tmp = dest.with_extension(format!("json.{}-{n}.tmp", std::process::id()));
-    let mut f = std::fs::File::create(&tmp)?;
-    f.write_all(bytes)?;
-    f.sync_all()?;
-    drop(f);
-    std::fs::rename(&tmp, dest)?;
+    let written = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        drop(f);
+        std::fs::rename(&tmp, dest)
+    })();
+    if let Err(e) = written {
+        // Nothing half-written stays behind (a full disk fails the write or the fsync).
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
     sync_dir(dest)
 }
 
@@ -135,15 +144,35 @@ impl MeshStore for LocalStore {
         let rec = self.meshes.join(format!("{}.json", info.id));
         let staged = staged.to_path_buf();
         let record = serde_json::to_vec_pretty(info).map_err(|e| self.error(e.to_string()))?;
+        let meshes = self.meshes.clone();
         tokio::task::spawn_blocking(move || -> std::io::Result<()> {
             std::fs::File::open(&staged)?.sync_all()?;
             std::fs::rename(&staged, &bin)?;
-            sync_dir(&bin)?;
-            write_durable(&rec, &record)
+            let committed = sync_dir(&bin).and_then(|()| write_durable(&rec, &record));
+            if committed.is_err() {
+                // Without its record the bytes are an orphan: remove them now rather than at
+                // the next start-up.
+                let _ = std::fs::remove_file(&bin);
+                let _ = sync_dir(&bin);
+            }
+            committed
         })
         .await
         .map_err(|e| self.error(e.to_string()))?
-        .map_err(|e| self.error(format!("cannot store mesh {}: {e}", info.id)))?;
+        .map_err(|e| {
+            let full = super::is_disk_full(&e);
+            let mut err = self.error(if full {
+                format!(
+                    "cannot store mesh {}: the disk is full ({}): {e}",
+                    info.id,
+                    super::free_space(&meshes)
+                )
+            } else {
+                format!("cannot store mesh {}: {e}", info.id)
+            });
+            err.full = full;
+            err
+        })?;
         self.index
             .write()
             .expect("index lock")

@@ -21,7 +21,8 @@ use async_trait::async_trait;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// A failure of the backend itself (disk, network): reported as UNAVAILABLE.
+/// A failure of the backend itself (disk, network): reported as UNAVAILABLE, or as
+/// INSUFFICIENT_STORAGE when its disk is full.
 #[derive(Debug, thiserror::Error)]
 #[error("mesh store {backend}: {message}")]
 pub struct StoreError {
@@ -29,13 +30,38 @@ pub struct StoreError {
     pub backend: String,
     /// What failed.
     pub message: String,
+    /// Whether it failed because its disk is full.
+    pub full: bool,
 }
 
 impl From<StoreError> for ServiceError {
     fn from(e: StoreError) -> Self {
-        ServiceError::Unavailable {
-            message: e.to_string(),
+        if e.full {
+            ServiceError::InsufficientStorage {
+                message: e.to_string(),
+            }
+        } else {
+            ServiceError::Unavailable {
+                message: e.to_string(),
+            }
         }
+    }
+}
+
+/// Whether an I/O error says the disk (or the quota) is full.
+pub fn is_disk_full(e: &std::io::Error) -> bool {
+    matches!(
+        e.kind(),
+        std::io::ErrorKind::StorageFull | std::io::ErrorKind::QuotaExceeded
+    )
+}
+
+/// The free space left for unprivileged writes on the file system holding `path`, as "N bytes
+/// free" (or why it is unknown).
+pub fn free_space(path: &std::path::Path) -> String {
+    match rustix::fs::statvfs(path) {
+        Ok(s) => format!("{} bytes free", s.f_bavail.saturating_mul(s.f_frsize)),
+        Err(e) => format!("free space unknown: {e}"),
     }
 }
 
@@ -80,6 +106,7 @@ pub async fn open(
             let store = tokio::task::spawn_blocking(move || LocalStore::open(dir))
                 .await
                 .map_err(|e| StoreError {
+                    full: false,
                     backend: spec.to_string(),
                     message: e.to_string(),
                 })??;

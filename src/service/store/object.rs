@@ -80,6 +80,7 @@ impl ObjectMeshStore {
     ) -> Result<Self, StoreError> {
         let describe = url.to_string();
         let err = |m: String| StoreError {
+            full: false,
             backend: describe.clone(),
             message: m,
         };
@@ -117,6 +118,7 @@ impl ObjectMeshStore {
     fn error(&self, what: &str, e: object_store::Error) -> StoreError {
         self.healthy.store(false, Ordering::Relaxed);
         StoreError {
+            full: false,
             backend: self.url.clone(),
             message: format!("{what}: {e}"),
         }
@@ -265,10 +267,12 @@ impl MeshStore for ObjectMeshStore {
 
     async fn put(&self, staged: &Path, info: &MeshInfo) -> Result<(), StoreError> {
         let bytes = tokio::fs::read(staged).await.map_err(|e| StoreError {
+            full: false,
             backend: self.url.clone(),
             message: format!("cannot read the staged upload {}: {e}", staged.display()),
         })?;
         let record = serde_json::to_vec_pretty(info).map_err(|e| StoreError {
+            full: false,
             backend: self.url.clone(),
             message: e.to_string(),
         })?;
