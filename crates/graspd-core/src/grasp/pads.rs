@@ -287,20 +287,8 @@ pub fn closed_width(
     tip_pose: &Isometry3<f64>,
     opening: f64,
 ) -> Option<f64> {
-    if !(opening.is_finite() && opening > 0.0) {
-        return None;
-    }
-    let boxes = gripper.boxes(opening, 0.0);
-    let travel_max = ((opening - gripper.min_opening.max(0.0)) / 2.0).max(0.0);
-    let mut width = opening;
-    for (finger, b) in boxes[..2].iter().enumerate() {
-        let hit = Sweep::new(tip_pose, b, finger, opening, travel_max).first_touch(mesh)?;
-        if hit.s < 0.0 || hit.from_behind {
-            return None;
-        }
-        width -= hit.s;
-    }
-    Some(width)
+    // No bound: each sweep runs to its first touch.
+    closed_width_below(mesh, gripper, tip_pose, opening, f64::INFINITY)
 }
 
 /// [`closed_width`] when it is less than `below` (m), else `None`: each finger's sweep stops
@@ -1290,7 +1278,12 @@ mod tests {
             let z = Vector3::new(0.3 * r(), 0.3 * r(), -1.0);
             let z = z - y * y.dot(&z);
             let p = pose([0.005 * r(), 0.005 * r(), 0.03 + 0.02 * r()], y, z);
-            let Some(w) = closed_width(&pawn, &g, &p, 0.08) else {
+            // The width the full closing of both pads gives (their own first-touch search).
+            let full = close_pads(&pawn, &g, &p, 0.08)
+                .ok()
+                .map(|c| c.closed_opening);
+            assert_eq!(closed_width(&pawn, &g, &p, 0.08), full);
+            let Some(w) = full else {
                 continue;
             };
             for bound in [w - 0.003, w - 1e-7, w, w + 1e-7, w + 0.003, 0.1] {
