@@ -75,6 +75,7 @@ impl Service {
                         reason: r.reason,
                         stats: r.stats,
                         gripper: r.gripper,
+                        support_plane: r.support_plane,
                         cancelled: r.cancelled,
                     }))),
                     Err(e) => {

@@ -307,6 +307,9 @@ pub struct PlanSummary {
     pub stats: PlanStats,
     /// The gripper used.
     pub gripper: Gripper,
+    /// The support plane the gripper was checked against, resolved for the mesh: `none`, or
+    /// `custom` with its point (m) and upward normal.
+    pub support_plane: graspd_core::gripper::SupportPlaneSpec,
     /// Whether the plan stopped before it finished (the client went away).
     pub cancelled: bool,
 }

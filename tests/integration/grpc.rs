@@ -659,6 +659,12 @@ async fn plan_grasps_on_the_pawn() {
         assert_eq!(g.tip_pose.len(), 16);
         assert_eq!(g.quaternion.len(), 4);
         assert!(g.metrics.as_ref().unwrap().robust_force_closure.is_some());
+        // The closed gripper: fingers with their inner faces at the pad faces, then the palm.
+        let parts: Vec<&str> = g.gripper_boxes.iter().map(|b| b.part.as_str()).collect();
+        assert_eq!(parts, ["finger0", "finger1", "palm"]);
+        let [f0, f1] = [&g.gripper_boxes[0], &g.gripper_boxes[1]];
+        assert!((f0.centre[1] + f0.half_extents[1] - g.pad_faces[0]).abs() < 1e-12);
+        assert!((f1.centre[1] - f1.half_extents[1] - g.pad_faces[1]).abs() < 1e-12);
     }
     let summaries: Vec<_> = events
         .iter()
@@ -682,6 +688,11 @@ async fn plan_grasps_on_the_pawn() {
     assert_eq!(gripper.name, "sawyer");
     assert_eq!(gripper.max_opening, Some(0.075));
     assert_eq!(summary.stats.as_ref().unwrap().scored, 200);
+    // The table the gripper was checked against: under the pawn (z = 0), z up.
+    let plane = summary.support_plane.as_ref().unwrap();
+    assert_eq!(plane.kind, proto::SupportPlaneKind::Custom as i32);
+    assert_eq!(plane.normal, [0.0, 0.0, 1.0]);
+    assert_eq!(plane.point[2], 0.0);
 
     // Deterministic for a seed.
     let again = plan_events(&fx.client, pawn_plan(&pawn.id, 200)).await;

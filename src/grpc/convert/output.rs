@@ -4,7 +4,7 @@ use super::flat;
 use crate::grpc::proto;
 use crate::service::{ItemError, MeshInfo, MeshPage, PlanStreamEvent, PlanSummary, ScoreItem};
 use graspd_core::grasp::NormalsFrom;
-use graspd_core::gripper::{Collision, Gripper, Obstacle, Part};
+use graspd_core::gripper::{Collision, Gripper, Obstacle, SupportPlaneSpec};
 use graspd_core::mesh::MeshReport;
 use graspd_core::metrics::{
     ClosureFailure, ExactFerrariCanny, GravityResistance, LiftProbability, RobustForceClosure,
@@ -186,11 +186,7 @@ fn lift(l: LiftProbability) -> proto::LiftProbability {
 }
 
 fn collision(c: Collision) -> proto::Collision {
-    let part = match c.part {
-        Part::Finger0 => "finger0",
-        Part::Finger1 => "finger1",
-        Part::Palm => "palm",
-    };
+    let part = c.part.name();
     let with = match c.with {
         Obstacle::Mesh => "mesh",
         Obstacle::SupportPlane => "support_plane",
@@ -306,6 +302,15 @@ pub fn planned_grasp(g: PlannedGrasp) -> proto::PlannedGrasp {
         valid_fraction: g.valid_fraction,
         metrics: Some(grasp_score(g.metrics)),
         pad_faces: g.pad_faces.to_vec(),
+        gripper_boxes: g
+            .gripper_boxes
+            .iter()
+            .map(|b| proto::PartBox {
+                part: b.part.name().into(),
+                centre: b.centre.to_vec(),
+                half_extents: b.half_extents.to_vec(),
+            })
+            .collect(),
         failed_checks: g
             .failed_checks
             .iter()
@@ -346,7 +351,28 @@ fn summary(s: PlanSummary) -> proto::PlanSummary {
         warnings: s.warnings,
         stats: Some(stats(s.stats)),
         gripper: Some(gripper(s.gripper)),
+        support_plane: Some(support_plane(&s.support_plane)),
         cancelled: s.cancelled,
+    }
+}
+
+/// A support plane (a plan's resolved one: `None` or `Custom`).
+fn support_plane(p: &SupportPlaneSpec) -> proto::SupportPlane {
+    use proto::SupportPlaneKind as K;
+    match p {
+        SupportPlaneSpec::Auto => proto::SupportPlane {
+            kind: K::Auto as i32,
+            ..Default::default()
+        },
+        SupportPlaneSpec::None => proto::SupportPlane {
+            kind: K::None as i32,
+            ..Default::default()
+        },
+        SupportPlaneSpec::Custom { point, normal } => proto::SupportPlane {
+            kind: K::Custom as i32,
+            point: point.to_vec(),
+            normal: normal.to_vec(),
+        },
     }
 }
 

@@ -38,7 +38,7 @@ use nalgebra::{Isometry3, Point3, Vector3};
 
 use crate::mesh::RawMesh;
 
-pub use plan::write_plan_glb;
+pub use plan::{mesh_glb, plan_glb, write_plan_glb};
 
 /// The object to draw: a triangle mesh in the object frame.
 #[derive(Debug, Clone, Copy, PartialEq)]

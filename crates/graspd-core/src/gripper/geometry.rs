@@ -18,6 +18,17 @@ pub enum Part {
     Palm,
 }
 
+impl Part {
+    /// The name in JSON and the proto: `finger0`, `finger1`, `palm`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Finger0 => "finger0",
+            Self::Finger1 => "finger1",
+            Self::Palm => "palm",
+        }
+    }
+}
+
 /// A solid box of the gripper.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GripperBox {
@@ -27,6 +38,29 @@ pub struct GripperBox {
     pub centre: Isometry3<f64>,
     /// Half extents along the box's own axes (m).
     pub half_extents: Vector3<f64>,
+}
+
+/// A [`GripperBox`] as the plan reports it: an axis-aligned box of the tip frame (the
+/// gripper's boxes are never turned in it), for viewers and collision checks of its own.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct PartBox {
+    /// Which part this box is.
+    pub part: Part,
+    /// The box centre in the tip frame (m; x, y, z).
+    pub centre: [f64; 3],
+    /// Half extents along the tip frame's x, y and z (m).
+    pub half_extents: [f64; 3],
+}
+
+impl From<&GripperBox> for PartBox {
+    fn from(b: &GripperBox) -> Self {
+        Self {
+            part: b.part,
+            centre: b.centre.translation.vector.into(),
+            half_extents: b.half_extents.into(),
+        }
+    }
 }
 
 impl GripperBox {
@@ -103,6 +137,19 @@ impl Gripper {
         ]
     }
 
+    /// The closed gripper in the tip frame: [`Gripper::boxes`] at the final pose (no standoff)
+    /// with each finger moved so that its inner face is at the tip-frame y of `faces` (m;
+    /// finger 0's face, on the -y side, then finger 1's), where the pads stopped when they
+    /// closed on the object (the `pad_faces` of a planned grasp). The palm does not move.
+    pub fn closed_boxes(&self, faces: [f64; 2]) -> [GripperBox; 3] {
+        let mut boxes = self.boxes(0.0, 0.0);
+        let half = self.finger_thickness / 2.0;
+        for (b, y) in boxes.iter_mut().zip([faces[0] - half, faces[1] + half]) {
+            b.centre.translation.vector.y = y;
+        }
+        boxes
+    }
+
     /// Radius (m) of the smallest ball about the tip-frame origin (the grasp centre) that
     /// holds all of [`Gripper::boxes`]`(opening, standoff)`: the crop radius that makes
     /// [`CollisionChecker::local`](super::CollisionChecker::local) exact for every rotation
@@ -112,5 +159,48 @@ impl Gripper {
             .iter()
             .map(GripperBox::reach)
             .fold(0.0, f64::max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_closed_boxes_at_half_the_opening_are_the_boxes_at_that_opening() {
+        for name in Gripper::PRESETS {
+            let g = Gripper::preset(name).unwrap();
+            for opening in [0.0, 0.013, g.max_opening] {
+                let closed = g.closed_boxes([-opening / 2.0, opening / 2.0]);
+                let open = g.boxes(opening, 0.0);
+                for (c, o) in closed.iter().zip(&open) {
+                    assert_eq!(c.part, o.part);
+                    assert!(
+                        (c.centre.translation.vector - o.centre.translation.vector).norm() < 1e-15
+                    );
+                    assert_eq!(c.half_extents, o.half_extents);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn part_names_are_those_of_the_json() {
+        for p in [Part::Finger0, Part::Finger1, Part::Palm] {
+            assert_eq!(serde_json::to_value(p).unwrap(), p.name());
+        }
+    }
+
+    #[test]
+    fn each_closed_finger_has_its_inner_face_at_its_pad_face() {
+        let g = Gripper::preset("franka-hand").unwrap();
+        let faces = [-0.011, 0.004];
+        let b = g.closed_boxes(faces);
+        assert!((b[0].centre.translation.vector.y + b[0].half_extents.y - faces[0]).abs() < 1e-15);
+        assert!((b[1].centre.translation.vector.y - b[1].half_extents.y - faces[1]).abs() < 1e-15);
+        assert_eq!(
+            PartBox::from(&b[2]).centre,
+            [0.0, 0.0, b[2].centre.translation.vector.z]
+        );
     }
 }

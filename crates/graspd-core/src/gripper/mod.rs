@@ -27,5 +27,5 @@ pub use collision::{
     Collision, CollisionChecker, Obstacle, SupportPlane, SupportPlaneSpec, PLANE_TOLERANCE,
 };
 pub use error::GripperError;
-pub use geometry::{GripperBox, Part};
+pub use geometry::{GripperBox, Part, PartBox};
 pub use spec::{Gripper, DEFAULT_PREGRASP_CLEARANCE, MAX_GRIPPER_LENGTH};

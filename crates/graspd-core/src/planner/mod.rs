@@ -431,6 +431,20 @@ impl Planning<'_> {
             .collect()
     }
 
+    /// The support plane of the plan, resolved for its mesh: `None`, or `Custom` with its
+    /// point and upward normal.
+    fn resolved_support_plane(&self) -> SupportPlaneSpec {
+        let up = -Vector3::from(self.req.score.gravity_direction).normalize();
+        match self.req.support_plane.resolve(self.mesh, &up) {
+            Some(p) => SupportPlaneSpec::Custom {
+                point: p.point.coords.into(),
+                // (+ 0.0 turns the -0.0 of a negated gravity into 0.)
+                normal: p.normal.map(|x| x + 0.0).into(),
+            },
+            None => SupportPlaneSpec::None,
+        }
+    }
+
     /// The collision checker of the plan's support plane (one for the whole plan: building a
     /// local crop costs more than a search).
     fn checker(&self) -> CollisionChecker<'_> {
@@ -624,6 +638,12 @@ impl Planning<'_> {
             let mut planned = PlannedGrasp::new(0, i, final_score, &grasp, approach, scored);
             planned.failed_checks = failed;
             planned.pad_faces = closure.pads.map(|p| p.face_y);
+            planned.gripper_boxes = req
+                .gripper
+                .closed_boxes(planned.pad_faces)
+                .iter()
+                .map(Into::into)
+                .collect();
             finals.insert(i, (planned, grasp));
             queue.push(Ranked(final_score, i));
         }
@@ -770,6 +790,7 @@ pub fn plan(
             warnings: warnings.clone(),
             grasps,
             gripper: req.gripper.clone(),
+            support_plane: run.resolved_support_plane(),
             stats,
             cancelled: run.cancelled(),
         })

@@ -365,6 +365,10 @@ pub struct PlannedGrasp {
     /// Where each finger's inner face stopped when the pads closed at the pose: its tip-frame
     /// y (m; finger 0 on the -y side, finger 1 on +y). Their difference is the closed width.
     pub pad_faces: [f64; 2],
+    /// The closed gripper at the pose, as the planner checked it against the mesh: the two
+    /// fingers with their inner faces at `pad_faces` and the palm, boxes of the tip frame
+    /// ([`Gripper::closed_boxes`](crate::gripper::Gripper::closed_boxes)).
+    pub gripper_boxes: Vec<crate::gripper::PartBox>,
     /// The checks its pad contacts fail (empty unless the request has `include_failing`).
     pub failed_checks: Vec<PlanCheck>,
 }
@@ -421,6 +425,7 @@ impl PlannedGrasp {
             valid_fraction: a.valid_fraction,
             metrics,
             pad_faces: [-0.5 * g.opening, 0.5 * g.opening],
+            gripper_boxes: Vec::new(),
             failed_checks: Vec::new(),
         }
     }
@@ -443,6 +448,10 @@ pub struct PlanResult {
     pub warnings: Vec<String>,
     /// The gripper used (so a client can rebuild its geometry).
     pub gripper: Gripper,
+    /// The support plane the gripper was checked against, resolved for this mesh: `none`, or
+    /// `custom` with its point (m) and upward normal (for `auto`, the plane under the mesh's
+    /// lowest point along gravity).
+    pub support_plane: SupportPlaneSpec,
     /// Counts and timings.
     pub stats: PlanStats,
     /// Whether the plan was cancelled before it finished.

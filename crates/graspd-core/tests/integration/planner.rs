@@ -473,6 +473,24 @@ fn check_closed_gripper(name: &str, mesh: &Mesh, g: &Gripper, standoff: f64, r: 
         // 1 mm further would be in the object (the pads really touch).
         let [f0, f1, palm] = g.boxes(width, 0.0);
         let shift = nalgebra::Isometry3::translation(0.0, 0.5 * (y0 + y1), 0.0);
+        // The reported closed gripper is these boxes (fingers at touch, the palm unmoved).
+        assert_eq!(pg.gripper_boxes.len(), 3, "{what}");
+        for (reported, (b, at)) in pg.gripper_boxes.iter().zip([
+            (f0, shift),
+            (f1, shift),
+            (palm, nalgebra::Isometry3::identity()),
+        ]) {
+            let centre = (at * b.centre).translation.vector;
+            assert_eq!(reported.part, b.part, "{what}");
+            for i in 0..3 {
+                assert!(
+                    (reported.centre[i] - centre[i]).abs() < 1e-12,
+                    "{what} {:?}",
+                    b.part
+                );
+                assert_eq!(reported.half_extents[i], b.half_extents[i], "{what}");
+            }
+        }
         for b in [f0, f1] {
             for p in box_points(&b, &(pose * shift)) {
                 assert_free(mesh, &p, zmin, &format!("{what} closed {:?}", b.part));
