@@ -534,3 +534,84 @@ fn the_healthcheck_gives_up_after_its_timeout() {
     assert!(t0.elapsed() < Duration::from_secs(3), "{:?}", t0.elapsed());
     drop(silent);
 }
+
+/// The top-level paths of the repository that `cargo build --bin graspd` reads: the
+/// manifests, the workspace members' folders and every folder a source file of `src/`
+/// embeds with `include_bytes!` / `include_str!` (the web viewer's `ui/`).
+fn build_inputs() -> std::collections::BTreeSet<String> {
+    let mut inputs: std::collections::BTreeSet<String> =
+        ["Cargo.toml", "Cargo.lock", "build.rs", "src", "proto"]
+            .map(String::from)
+            .into();
+    let manifest = std::fs::read_to_string(repo().join("Cargo.toml")).unwrap();
+    let members = manifest
+        .lines()
+        .find(|l| l.starts_with("members"))
+        .expect("a workspace members line");
+    for m in members.split('"').skip(1).step_by(2) {
+        inputs.insert(m.split('/').next().unwrap().to_string());
+    }
+    let mut dirs = vec![repo().join("src")];
+    while let Some(dir) = dirs.pop() {
+        for e in std::fs::read_dir(&dir).unwrap() {
+            let path = e.unwrap().path();
+            if path.is_dir() {
+                dirs.push(path);
+                continue;
+            }
+            let text = std::fs::read_to_string(&path).unwrap_or_default();
+            for pat in ["include_bytes!(\"", "include_str!(\""] {
+                for (i, _) in text.match_indices(pat) {
+                    let rel: String = text[i + pat.len()..]
+                        .chars()
+                        .take_while(|c| *c != '"')
+                        .collect();
+                    let target = path.parent().unwrap().join(rel);
+                    let target = target
+                        .canonicalize()
+                        .unwrap_or_else(|e| panic!("{target:?}: {e}"));
+                    let top = target.strip_prefix(repo().canonicalize().unwrap()).unwrap();
+                    inputs.insert(top.iter().next().unwrap().to_string_lossy().into_owned());
+                }
+            }
+        }
+    }
+    inputs
+}
+
+#[test]
+fn the_build_stage_copies_everything_the_build_reads() {
+    let text = std::fs::read_to_string(repo().join("Dockerfile")).unwrap();
+    // The build stage: the text before the second FROM, parsed as a one-stage Dockerfile.
+    let second = text
+        .match_indices("\nFROM ")
+        .nth(1)
+        .map_or(text.len(), |(i, _)| i);
+    let build = final_stage(&text[..second]);
+    let copied: std::collections::BTreeSet<String> = build
+        .copies
+        .iter()
+        .flat_map(|(sources, _)| sources.iter().map(|s| s.trim_end_matches('/').to_string()))
+        .collect();
+    let ignore = std::fs::read_to_string(repo().join(".dockerignore")).unwrap();
+    let admitted: Vec<&str> = ignore
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix('!'))
+        .map(|l| l.trim_end_matches('/'))
+        .collect();
+    let inputs = build_inputs();
+    assert!(
+        inputs.contains("crates") && inputs.contains("ui"),
+        "{inputs:?}"
+    );
+    for input in &inputs {
+        assert!(
+            copied.contains(input),
+            "the build stage does not COPY {input} (copies {copied:?})"
+        );
+        assert!(
+            admitted.contains(&input.as_str()),
+            ".dockerignore keeps {input} out of the build context"
+        );
+    }
+}
