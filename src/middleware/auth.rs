@@ -1,7 +1,7 @@
 //! Optional bearer-token auth (`--api-key`): with keys configured, every request must carry
 //! `Authorization: Bearer KEY` (gRPC: the metadata `authorization: Bearer KEY`) for one of
 //! them, except the probes: `/healthz`, `/readyz`, `/metrics` and the gRPC health service
-//! (`/grpc.health.v1.Health/`). Server reflection and `/openapi.json` need a key like the
+//! (`/grpc.health.v1.Health/`), and the web viewer's static files (`/`, `/ui/…`). Server reflection and `/openapi.json` need a key like the
 //! API (they describe it; grpcurl and curl can send the header).
 //!
 //! The token is compared in constant time: both sides are hashed (BLAKE3, so lengths do not
@@ -106,10 +106,12 @@ impl ApiKeys {
     }
 }
 
-/// Paths that need no key (probes of orchestrators and scrapers).
+/// Paths that need no key: probes of orchestrators and scrapers, and the web viewer's static
+/// files (they carry no data; the page sends the key its user types with every API call).
 pub fn exempt(path: &str) -> bool {
     matches!(path, "/healthz" | "/readyz" | "/metrics")
         || path.starts_with("/grpc.health.v1.Health/")
+        || crate::rest::ui::is_viewer_path(path)
 }
 
 #[cfg(test)]
@@ -137,6 +139,7 @@ mod tests {
         assert!(keys.check(&HeaderMap::new()).is_err());
         assert!(exempt("/healthz") && exempt("/grpc.health.v1.Health/Check"));
         assert!(!exempt("/v1/meshes") && !exempt("/openapi.json"));
+        assert!(exempt("/") && exempt("/ui/viewer.js") && !exempt("/uix"));
     }
 
     #[test]

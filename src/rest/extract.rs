@@ -3,7 +3,7 @@
 
 use super::problem::Problem;
 use super::AppState;
-use crate::service::{MeshId, RequestContext, ServiceError};
+use crate::service::{MeshId, RequestContext, ServiceError, GLB_MEDIA_TYPE};
 use axum::body::{Body, Bytes};
 use axum::extract::{FromRequest, FromRequestParts, Request};
 use axum::http::request::Parts;
@@ -206,30 +206,71 @@ pub fn ndjson_error_line(e: ServiceError, instance: &str) -> Result<Bytes, std::
     ndjson_line(&ErrorLine { error })
 }
 
-/// Whether the client asked for an NDJSON stream: `Accept` gives `application/x-ndjson`
-/// (or `application/ndjson`, `application/jsonl`) a quality at least that of JSON.
-pub fn wants_ndjson(headers: &HeaderMap) -> bool {
-    let (mut ndjson, mut json) = (0f32, 0f32);
+/// A GLB file as the answer, offered for download as `filename`.
+pub fn glb_response(bytes: Vec<u8>, filename: &str) -> Response {
+    (
+        [
+            (header::CONTENT_TYPE, GLB_MEDIA_TYPE.to_string()),
+            (
+                header::CONTENT_DISPOSITION,
+                format!("attachment; filename=\"{filename}\""),
+            ),
+        ],
+        bytes,
+    )
+        .into_response()
+}
+
+/// The qualities (RFC 9110 §12.5.1) that `Accept` gives JSON, NDJSON and GLB: each the
+/// highest of its media types' ranges (`*/*` and `application/*` count for JSON).
+struct Qualities {
+    json: f32,
+    ndjson: f32,
+    glb: f32,
+}
+
+fn qualities(headers: &HeaderMap) -> Qualities {
+    let mut q = Qualities {
+        json: 0.0,
+        ndjson: 0.0,
+        glb: 0.0,
+    };
     for value in headers.get_all(header::ACCEPT) {
         let Ok(value) = value.to_str() else { continue };
         for range in value.split(',') {
             let mut parts = range.split(';');
             let mime = parts.next().unwrap_or("").trim().to_ascii_lowercase();
-            let q = parts
+            let weight = parts
                 .filter_map(|p| p.trim().strip_prefix("q=").map(str::to_string))
                 .filter_map(|q| q.trim().parse::<f32>().ok())
                 .next()
                 .unwrap_or(1.0);
-            match mime.as_str() {
+            let slot = match mime.as_str() {
                 "application/x-ndjson" | "application/ndjson" | "application/jsonl" => {
-                    ndjson = ndjson.max(q)
+                    &mut q.ndjson
                 }
-                "application/json" | "application/*" | "*/*" => json = json.max(q),
-                _ => {}
-            }
+                "application/json" | "application/*" | "*/*" => &mut q.json,
+                m if m == GLB_MEDIA_TYPE => &mut q.glb,
+                _ => continue,
+            };
+            *slot = slot.max(weight);
         }
     }
-    ndjson > 0.0 && ndjson >= json
+    q
+}
+
+/// Whether the client asked for an NDJSON stream: `Accept` gives `application/x-ndjson`
+/// (or `application/ndjson`, `application/jsonl`) a quality at least that of JSON.
+pub fn wants_ndjson(headers: &HeaderMap) -> bool {
+    let q = qualities(headers);
+    q.ndjson > 0.0 && q.ndjson >= q.json && q.ndjson >= q.glb
+}
+
+/// Whether the client asked for a GLB scene: `Accept` gives `model/gltf-binary` a quality
+/// above those of JSON and NDJSON.
+pub fn wants_glb(headers: &HeaderMap) -> bool {
+    let q = qualities(headers);
+    q.glb > 0.0 && q.glb > q.json && q.glb > q.ndjson
 }
 
 /// A streamed NDJSON response: one JSON document per line, each written (and flushed) as

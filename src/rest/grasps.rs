@@ -2,8 +2,8 @@
 //! NDJSON stream with `Accept: application/x-ndjson`.
 
 use super::extract::{
-    ndjson_error_line, ndjson_line, ndjson_lines, request_context, wants_ndjson, JsonBody,
-    MeshIdPath, Query, TimeoutParams,
+    glb_response, ndjson_error_line, ndjson_line, ndjson_lines, request_context, wants_glb,
+    wants_ndjson, JsonBody, MeshIdPath, Query, TimeoutParams,
 };
 use super::problem::Problem;
 use super::AppState;
@@ -110,7 +110,9 @@ pub struct PlanResponse {
 /// gripper, 1000 antipodal candidates ranked by robust force closure, the top 5). With
 /// `Accept: application/x-ndjson` the plan is streamed as it runs, one event per line:
 /// `progress` events, each `grasp` as soon as it is final (rank 1 first), then one
-/// `summary`. Closing the connection cancels the plan.
+/// `summary`. Closing the connection cancels the plan. With `Accept: model/gltf-binary` the
+/// answer is the plan as a GLB scene (the object, and each grasp's gripper and contacts at
+/// its pose): the plan is seeded, so it is the plan of the same request as JSON.
 #[utoipa::path(
     post,
     path = "/v1/meshes/{id}/plan",
@@ -123,7 +125,8 @@ pub struct PlanResponse {
         (status = 200, description = "The plan: one JSON document, or with `Accept: application/x-ndjson` one PlanStreamEvent per line as the planner goes",
             content(
                 (PlanResponse = "application/json"),
-                (PlanStreamEvent = "application/x-ndjson")
+                (PlanStreamEvent = "application/x-ndjson"),
+                ("model/gltf-binary")
             )),
         (status = 400, description = "A malformed request: the problem's `field` names the offending value", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such mesh", body = Problem, content_type = "application/problem+json"),
@@ -144,6 +147,17 @@ pub async fn plan_grasps(
 ) -> Result<Response, Problem> {
     let ctx = request_context(&headers, q.timeout_ms.as_deref())?;
     let instance = format!("/v1/meshes/{id}/plan");
+    if wants_glb(&headers) {
+        let filename = format!("plan-{id}.glb");
+        let call = PlanCall {
+            mesh_id: id,
+            request,
+        };
+        return Ok(glb_response(
+            app.service.plan_glb(call, &ctx).await?,
+            &filename,
+        ));
+    }
     let events = app
         .service
         .plan(

@@ -1,6 +1,8 @@
 //! `/v1/meshes`: upload (streamed), list, get, delete.
 
-use super::extract::{body_error, drain, request_context, MeshIdPath, Query};
+use super::extract::{
+    body_error, drain, glb_response, request_context, MeshIdPath, Query, TimeoutParams,
+};
 use super::problem::Problem;
 use super::AppState;
 use crate::service::{ListMeshesRequest, MeshInfo, MeshPage, UploadMeta};
@@ -175,6 +177,37 @@ pub async fn get_mesh(
     MeshIdPath(id): MeshIdPath,
 ) -> Result<Response, Problem> {
     Ok(Json(app.service.get_mesh(&id).await?).into_response())
+}
+
+/// A stored mesh's geometry as a GLB file (glTF 2.0 binary).
+///
+/// The welded, repaired mesh the metrics and the planner use: vertices in metres in the
+/// mesh frame (the file's own axes), triangles wound outward where the mesh is closed.
+/// The web viewer draws it; any glTF viewer opens it.
+#[utoipa::path(
+    get,
+    path = "/v1/meshes/{id}/geometry",
+    tag = "meshes",
+    operation_id = "get_mesh_geometry",
+    params(("id" = String, Path, description = "Mesh id (32 lowercase hex digits)"), TimeoutParams),
+    responses(
+        (status = 200, description = "The mesh as GLB", content(("model/gltf-binary"))),
+        (status = 400, description = "Not a mesh id", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such mesh", body = Problem, content_type = "application/problem+json"),
+        (status = 429, description = "The compute pool is full (`max_queue`): retry after `Retry-After` seconds", body = Problem, content_type = "application/problem+json"),
+        (status = 504, description = "The deadline (`timeout_ms` or the server's default) passed", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The mesh store is unavailable", body = Problem, content_type = "application/problem+json"),
+    )
+)]
+pub async fn get_mesh_geometry(
+    State(app): State<AppState>,
+    MeshIdPath(id): MeshIdPath,
+    Query(q): Query<TimeoutParams>,
+    headers: axum::http::HeaderMap,
+) -> Result<Response, Problem> {
+    let ctx = request_context(&headers, q.timeout_ms.as_deref())?;
+    let bytes = app.service.mesh_glb(&id, &ctx).await?;
+    Ok(glb_response(bytes, &format!("mesh-{id}.glb")))
 }
 
 /// Deletes a stored mesh.

@@ -8,8 +8,10 @@
 //! | `GET /v1/meshes?page_size=&page_token=&name=` | 200 `MeshPage` |
 //! | `GET /v1/meshes/{id}` | 200 `MeshInfo` |
 //! | `DELETE /v1/meshes/{id}` | 204 |
+//! | `GET /v1/meshes/{id}/geometry` | 200 the mesh as GLB (`model/gltf-binary`) |
 //! | `POST /v1/meshes/{id}/score` | 200 `{"results": [ScoreItem]}`, or NDJSON `ScoreItem`s |
-//! | `POST /v1/meshes/{id}/plan` | 200 `{"grasps": [...], "summary": {...}}`, or NDJSON `PlanStreamEvent`s |
+//! | `POST /v1/meshes/{id}/plan` | 200 `{"grasps": [...], "summary": {...}}`, NDJSON `PlanStreamEvent`s, or a GLB scene |
+//! | `GET /`, `GET /ui/{file}` | the web viewer ([`ui`]) |
 //! | `GET /healthz`, `GET /readyz` | 200 / 503 |
 //! | `GET /metrics` | Prometheus text 0.0.4 (OpenMetrics 1.0 when `Accept` asks for it) |
 //! | `GET /openapi.json` | the OpenAPI document |
@@ -24,6 +26,7 @@ pub mod meshes;
 pub mod openapi;
 pub mod ops;
 pub mod problem;
+pub mod ui;
 
 use crate::service::Service;
 use axum::extract::DefaultBodyLimit;
@@ -58,12 +61,15 @@ pub fn router(service: Service) -> Router {
             "/v1/meshes/{id}",
             get(meshes::get_mesh).delete(meshes::delete_mesh),
         )
+        .route("/v1/meshes/{id}/geometry", get(meshes::get_mesh_geometry))
         .route("/v1/meshes/{id}/score", post(grasps::score_grasps))
         .route("/v1/meshes/{id}/plan", post(grasps::plan_grasps))
         .route("/healthz", get(ops::healthz))
         .route("/readyz", get(ops::readyz))
         .route("/metrics", get(ops::metrics))
         .route("/openapi.json", get(ops::openapi))
+        .route("/", get(ui::asset))
+        .route("/ui/{*file}", get(ui::asset))
         // The route template, the `route` label of the requests `crate::middleware` counts.
         .route_layer(axum::middleware::from_fn(crate::middleware::matched_path))
         .fallback(no_route)

@@ -26,6 +26,7 @@ use utoipa::OpenApi;
         super::meshes::upload_mesh,
         super::meshes::list_meshes,
         super::meshes::get_mesh,
+        super::meshes::get_mesh_geometry,
         super::meshes::delete_mesh,
         super::grasps::score_grasps,
         super::grasps::plan_grasps,

@@ -11,6 +11,8 @@
 //! | `DeleteMesh`, `DELETE /v1/meshes/{id}` | [`Service::delete_mesh`] | `meshes.rs` |
 //! | `ScoreGrasps`, `POST /v1/meshes/{id}/score` | [`Service::score`] | `score.rs` |
 //! | `PlanGrasps`, `POST /v1/meshes/{id}/plan` | [`Service::plan`] | `plan.rs` |
+//! | `GET /v1/meshes/{id}/geometry` (GLB) | [`Service::mesh_glb`] | `scene.rs` |
+//! | `POST /v1/meshes/{id}/plan` with `Accept: model/gltf-binary` | [`Service::plan_glb`] | `scene.rs` |
 //!
 //! The score and plan streams carry their own guarantee (complete, or ending with one error;
 //! a plan ends with its summary), so the adapters only convert; [`collect_scores`] and
@@ -29,6 +31,7 @@ mod events;
 mod limits;
 mod meshes;
 mod plan;
+mod scene;
 mod score;
 pub mod store;
 mod types;
@@ -40,6 +43,7 @@ pub use error::{ErrorKind, KindCodes, ServiceError, CLIENT_CLOSED_REQUEST};
 pub use events::EventQueue;
 pub use limits::{RequestContext, RequestLimits};
 pub use plan::collect_plan;
+pub use scene::GLB_MEDIA_TYPE;
 pub use score::collect_scores;
 pub use store::{
     LocalStore, MeshStore, ObjectMeshStore, ObjectStoreOptions, StoreError, StoreSpec,

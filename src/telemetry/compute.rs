@@ -17,18 +17,21 @@ pub enum Op {
     Plan,
     /// Parsing a mesh (an upload, or a cache miss).
     Parse,
+    /// Writing a GLB scene (a mesh's geometry, or a plan's scene).
+    Export,
 }
 
 impl Op {
     /// Every operation, in the order of the exposition.
-    pub const ALL: [Op; 3] = [Op::Score, Op::Plan, Op::Parse];
+    pub const ALL: [Op; 4] = [Op::Score, Op::Plan, Op::Parse, Op::Export];
 
-    /// Its label value: `score`, `plan` or `parse`.
+    /// Its label value: `score`, `plan`, `parse` or `export`.
     pub fn as_str(self) -> &'static str {
         match self {
             Op::Score => "score",
             Op::Plan => "plan",
             Op::Parse => "parse",
+            Op::Export => "export",
         }
     }
 }

@@ -950,6 +950,7 @@ async fn openapi_document_describes_the_api() {
     for (path, methods) in [
         ("/v1/meshes", &["post", "get"][..]),
         ("/v1/meshes/{id}", &["get", "delete"]),
+        ("/v1/meshes/{id}/geometry", &["get"]),
         ("/v1/meshes/{id}/score", &["post"]),
         ("/v1/meshes/{id}/plan", &["post"]),
         ("/healthz", &["get"]),
@@ -961,7 +962,17 @@ async fn openapi_document_describes_the_api() {
             assert!(paths[path][m].is_object(), "{m} {path} missing");
         }
     }
-    assert_eq!(paths.as_object().unwrap().len(), 8);
+    assert_eq!(paths.as_object().unwrap().len(), 9);
+    // The GLB answers are documented as such.
+    assert!(
+        paths["/v1/meshes/{id}/geometry"]["get"]["responses"]["200"]["content"]
+            ["model/gltf-binary"]
+            .is_object()
+    );
+    assert!(
+        paths["/v1/meshes/{id}/plan"]["post"]["responses"]["200"]["content"]["model/gltf-binary"]
+            .is_object()
+    );
     // Every reference resolves.
     let mut all = Vec::new();
     refs(&doc, &mut all);
@@ -1155,4 +1166,188 @@ async fn messages_about_extreme_numbers_are_short_and_say_what_is_wrong() {
         "{d}"
     );
     s.stop().await;
+}
+
+/// The f32 `POSITION`s and the `u32` indices of a GLB's first mesh primitive, read with the
+/// `gltf` crate (independently of graspd's writer).
+fn glb_mesh(bytes: &[u8]) -> (gltf::Document, Vec<[f32; 3]>, Vec<u32>) {
+    let g = gltf::Gltf::from_slice(bytes).unwrap();
+    let blob = g.blob.clone().unwrap();
+    let doc = g.document;
+    let prim = doc.meshes().next().unwrap().primitives().next().unwrap();
+    let reader = prim.reader(|_| Some(&blob[..]));
+    let positions = reader.read_positions().unwrap().collect();
+    let indices = reader.read_indices().unwrap().into_u32().collect();
+    (doc, positions, indices)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_viewer_its_geometry_and_plan_scenes() {
+    let key = "viewer-key";
+    let (running, _dir) = in_process::start(
+        in_process::two_threads(),
+        true,
+        OpsConfig {
+            api_keys: vec![key.into()],
+            ..OpsConfig::default()
+        },
+    )
+    .await;
+    let base = format!("http://{}", running.http_addr);
+    let http = reqwest::Client::new();
+    let get = |path: &str, auth: bool| {
+        let r = http.get(format!("{base}{path}"));
+        if auth {
+            r.bearer_auth(key)
+        } else {
+            r
+        }
+    };
+
+    // The page and its assets need no key; each has an ETag that revalidates.
+    let r = get("/", false).send().await.unwrap();
+    assert_eq!(r.status(), StatusCode::OK);
+    assert_eq!(r.headers()[CONTENT_TYPE], "text/html; charset=utf-8");
+    assert!(r.headers()["content-security-policy"]
+        .to_str()
+        .unwrap()
+        .contains("script-src 'self'"));
+    let etag = r.headers()["etag"].clone();
+    assert!(r.text().await.unwrap().contains("/ui/viewer.js"));
+    let r = get("/", false)
+        .header("if-none-match", etag)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::NOT_MODIFIED);
+    for (path, media) in [
+        ("/ui/viewer.js", "text/javascript; charset=utf-8"),
+        ("/ui/three.min.js", "text/javascript; charset=utf-8"),
+        ("/ui/viewer.css", "text/css; charset=utf-8"),
+    ] {
+        let r = get(path, false).send().await.unwrap();
+        assert_eq!(r.status(), StatusCode::OK, "{path}");
+        assert_eq!(r.headers()[CONTENT_TYPE], media, "{path}");
+    }
+    let p = problem(get("/ui/nothing.js", false).send().await.unwrap(), 404).await;
+    assert!(
+        p["detail"].as_str().unwrap().contains("/ui/nothing.js"),
+        "{p}"
+    );
+
+    // The geometry needs the key like the rest of the API.
+    let page: Value = get("/v1/meshes?name=pawn.obj", true)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let info = &page["meshes"][0];
+    let id = info["id"].as_str().unwrap();
+    problem(
+        get(&format!("/v1/meshes/{id}/geometry"), false)
+            .send()
+            .await
+            .unwrap(),
+        401,
+    )
+    .await;
+    let r = get(&format!("/v1/meshes/{id}/geometry"), true)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::OK);
+    assert_eq!(r.headers()[CONTENT_TYPE], "model/gltf-binary");
+    let (_, positions, indices) = glb_mesh(&r.bytes().await.unwrap());
+    // The mesh the service uses: the library's own load of the same file.
+    let mesh = Mesh::load_bytes(
+        &mesh_bytes("pawn.obj"),
+        &LoadOptions {
+            format: Some(MeshFormat::Obj),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(positions.len(), mesh.vertices().len());
+    assert_eq!(indices.len(), 3 * mesh.triangles().len());
+    assert_eq!(info["report"]["triangles"], mesh.triangles().len());
+    for (p, v) in positions.iter().zip(mesh.vertices()) {
+        for i in 0..3 {
+            assert_eq!(p[i], v[i] as f32);
+        }
+    }
+    for (t, tri) in indices.chunks(3).zip(mesh.triangles()) {
+        assert_eq!([t[0], t[1], t[2]], *tri);
+    }
+
+    // A plan as a scene is the plan of the same request as JSON: one node per grasp at its
+    // tip position.
+    let plan = |accept: &'static str| {
+        http.post(format!("{base}/v1/meshes/{id}/plan"))
+            .bearer_auth(key)
+            .header(ACCEPT, accept)
+            .json(&plan_body())
+            .send()
+    };
+    let doc: Value = plan("application/json")
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let grasps = doc["grasps"].as_array().unwrap();
+    assert!(!grasps.is_empty());
+    let r = plan("model/gltf-binary").await.unwrap();
+    assert_eq!(r.status(), StatusCode::OK);
+    assert_eq!(r.headers()[CONTENT_TYPE], "model/gltf-binary");
+    let (scene, _, _) = glb_mesh(&r.bytes().await.unwrap());
+    let nodes: Vec<_> = scene
+        .nodes()
+        .filter(|n| {
+            n.name()
+                .is_some_and(|s| s.starts_with("grasp ") && s[6..].parse::<usize>().is_ok())
+        })
+        .collect();
+    assert_eq!(nodes.len(), grasps.len());
+    for (n, g) in nodes.iter().zip(grasps) {
+        let (t, _, _) = n.transform().decomposed();
+        for i in 0..3 {
+            assert_eq!(
+                t[i],
+                g["position"][i].as_f64().unwrap() as f32,
+                "{}",
+                n.name().unwrap()
+            );
+        }
+    }
+
+    // Each grasp's closed gripper: the fingers' inner faces at its pad faces, the palm
+    // behind them; the support plane the plan checked is the table under the pawn.
+    for g in grasps {
+        let boxes = g["gripper_boxes"].as_array().unwrap();
+        let num = |b: &Value, k: &str, i: usize| b[k][i].as_f64().unwrap();
+        let faces = [
+            num(&boxes[0], "centre", 1) + num(&boxes[0], "half_extents", 1),
+            num(&boxes[1], "centre", 1) - num(&boxes[1], "half_extents", 1),
+        ];
+        assert_eq!(
+            [
+                boxes[0]["part"].as_str(),
+                boxes[1]["part"].as_str(),
+                boxes[2]["part"].as_str()
+            ],
+            [Some("finger0"), Some("finger1"), Some("palm")]
+        );
+        for k in 0..2 {
+            assert!(
+                (faces[k] - g["pad_faces"][k].as_f64().unwrap()).abs() < 1e-12,
+                "{g}"
+            );
+        }
+    }
+    let plane = &doc["summary"]["support_plane"]["custom"];
+    assert_eq!(plane["normal"], json!([0.0, 0.0, 1.0]));
+    assert_eq!(plane["point"][2], info["report"]["bounding_box"]["min"][2]);
+    running.shutdown().await.unwrap();
 }
