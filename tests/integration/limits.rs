@@ -562,7 +562,7 @@ async fn deadlines_end_plans_on_both_transports_and_free_the_pool() {
     );
     let by_op = s.stats().busy_seconds_by_op();
     let names: Vec<_> = by_op.iter().map(|(op, _)| op.as_str()).collect();
-    assert_eq!(names, ["score", "plan", "parse"]);
+    assert_eq!(names, ["score", "plan", "parse", "export"]);
     assert!(by_op[1].1 > 0.0 && by_op[2].1 > 0.0, "{by_op:?}");
 
     // A score batch past its deadline ends with an error too (NDJSON: a last error line).

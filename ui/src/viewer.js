@@ -269,6 +269,8 @@ async function loadMeshes(more = false) {
     state.nextPage = page.next_page_token;
     $('mesh-more').hidden = !page.next_page_token;
     showError('upload-error', null);
+    // The first mesh is open from the start: one click on "Plan grasps" plans it.
+    if (!state.mesh && page.meshes.length) openMesh(page.meshes[0]);
   } catch (e) {
     showError('upload-error', e);
   }
@@ -309,11 +311,15 @@ async function openMesh(m) {
     warnings.append(li);
   }
   resetPlan();
-  $('plan-button').disabled = false;
+  // Planning waits for the mesh on screen (drawing it clears the grasps of the one before).
+  $('plan-button').disabled = true;
   $('score-button').disabled = false;
   try {
-    showObject(await (await api(`/v1/meshes/${m.id}/geometry`)).arrayBuffer());
+    const glb = await (await api(`/v1/meshes/${m.id}/geometry`)).arrayBuffer();
+    if (state.mesh !== m) return;  // another mesh was chosen meanwhile
+    showObject(glb);
     document.body.dataset.meshShown = m.id;
+    $('plan-button').disabled = false;
   } catch (err) {
     showError('plan-error', err);
   }

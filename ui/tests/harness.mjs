@@ -1,7 +1,7 @@
 // What the browser test and the frame-rate benchmark share: a graspd server on loopback
 // (free ports, a temporary store with the sample meshes) and Debian's Chromium driven by
 // playwright-core (no browser download).
-import { spawn } from 'node:child_process';
+import { execFileSync, spawn } from 'node:child_process';
 import { mkdtempSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
@@ -9,10 +9,19 @@ import { chromium } from 'playwright-core';
 
 export const ROOT = resolve(new URL('../..', import.meta.url).pathname);
 
-/** Starts `graspd serve` ($GRASPD_BIN, default target/ci/graspd) with `args`; resolves once it listens. */
-export async function startServer(args = []) {
+/**
+ * Starts `graspd serve` ($GRASPD_BIN, default target/ci/graspd) with `args`; resolves once it
+ * listens. With `tls`, a self-signed certificate for 127.0.0.1 is made with openssl and both
+ * listeners serve TLS (the URL is then https).
+ */
+export async function startServer(args = [], { tls = false } = {}) {
   const bin = process.env.GRASPD_BIN || join(ROOT, 'target/ci/graspd');
   const dir = mkdtempSync(join(tmpdir(), 'graspd-ui-'));
+  if (tls) {
+    const [cert, key] = [join(dir, 'cert.pem'), join(dir, 'key.pem')];
+    execFileSync('openssl', ['req', '-x509', '-newkey', 'rsa:2048', '-nodes', '-keyout', key, '-out', cert, '-days', '1', '-subj', '/CN=127.0.0.1', '-addext', 'subjectAltName=IP:127.0.0.1'], { stdio: 'ignore' });
+    args = [...args, '--tls-cert', cert, '--tls-key', key];
+  }
   const child = spawn(bin, ['serve', '--grpc-addr', '127.0.0.1:0', '--http-addr', '127.0.0.1:0', '--store', join(dir, 'data'), ...args], { cwd: ROOT, stdio: ['ignore', 'pipe', 'pipe'] });
   let err = '';
   child.stderr.on('data', (d) => { err += d; });
@@ -27,7 +36,7 @@ export async function startServer(args = []) {
     child.on('exit', (code) => { clearTimeout(timer); fail(new Error(`graspd exited (${code}):\n${err}`)); });
   });
   return {
-    url: `http://${http}`,
+    url: `${tls ? 'https' : 'http'}://${http}`,
     dir,
     async stop() {
       const exited = new Promise((ok) => child.on('exit', ok));

@@ -89,9 +89,26 @@ test('a bad file shows the server\'s upload error', async () => {
 
 let planned;
 
+test('an empty plan shows its reason; a mesh in the wrong units shows its warning', async () => {
+  const file = join(server.dir, 'box-read-as-mm.obj');
+  writeFileSync(file, boxObj());
+  await page.selectOption('#upload-units', 'mm');
+  await page.setInputFiles('#upload-file', file);
+  await page.waitForSelector('#mesh-list li[data-name="box-read-as-mm.obj"].selected');
+  await page.selectOption('#upload-units', 'm');
+  assert.match(await page.textContent('#mesh-warnings'), /units/);
+  await page.waitForSelector('#plan-button:not([disabled])');
+  await page.click('#plan-button');
+  await page.waitForFunction(() => document.body.dataset.planState === 'done', null, { timeout: 60000 });
+  const shown = await page.textContent('#plan-error');
+  assert.match(shown, /^No grasps \(no_candidates_in_reach\)/);
+  assert.equal(await page.$$eval('#grasp-list li', (l) => l.length), 0);
+});
+
 test('a streamed plan lists the API\'s plan of the same request, each grasp drawn', async () => {
+  const pawn = (await (await api('/v1/meshes?name=pawn.obj')).json()).meshes[0].id;
   await page.click('#mesh-list li[data-name="pawn.obj"]');
-  await page.waitForFunction(() => document.body.dataset.meshShown);
+  await page.waitForFunction((id) => document.body.dataset.meshShown === id, pawn);
   await page.selectOption('#gripper-preset', 'sawyer');
   await page.fill('#plan-top', '4');
   await page.click('#plan-button');
@@ -176,4 +193,24 @@ test('the view is drawn, and a screenshot is kept', async () => {
   const file = join(OUT, 'viewer.png');
   await page.screenshot({ path: file });
   assert.ok(statSync(file).size > 20000);
+});
+
+test('the page works behind TLS', async () => {
+  const secure = await startServer([], { tls: true });
+  try {
+    const context = await browser.newContext({ ignoreHTTPSErrors: true });
+    const p = await context.newPage();
+    p.on('pageerror', (e) => { throw e; });
+    await p.goto(`${secure.url}/`);
+    await p.waitForSelector('#mesh-list li[data-name="box.obj"]');
+    await p.click('#mesh-list li[data-name="box.obj"]');
+    await p.waitForSelector('#plan-button:not([disabled])');
+    await p.fill('#plan-top', '2');
+    await p.click('#plan-button');
+    await p.waitForFunction(() => document.body.dataset.planState === 'done', null, { timeout: 60000 });
+    assert.equal(await p.$$eval('#grasp-list li', (l) => l.length), 2);
+    await context.close();
+  } finally {
+    await secure.stop();
+  }
 });
