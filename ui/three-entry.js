@@ -2,8 +2,8 @@
 // (esbuild, minified, tree-shaken). Add a name here when src/viewer.js needs a new one.
 export {
   ArrowHelper, BoxGeometry, BufferAttribute, BufferGeometry, Color, ConeGeometry,
-  DirectionalLight, DoubleSide, EdgesGeometry, GridHelper, Group, HemisphereLight,
-  LineBasicMaterial, LineSegments, Matrix4, Mesh, MeshBasicMaterial, MeshLambertMaterial,
+  DoubleSide, EdgesGeometry, GridHelper, Group,
+  LineBasicMaterial, LineSegments, Matrix4, Mesh, MeshBasicMaterial,
   PerspectiveCamera, PlaneGeometry, Raycaster, Scene, SphereGeometry, Vector2, Vector3,
   WebGLRenderer, REVISION,
 } from 'three';

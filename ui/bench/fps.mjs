@@ -1,5 +1,5 @@
 // Frame rate of the viewer in headless Chromium (software WebGL: SwiftShader, no GPU): a
-// 16k-triangle scan-like mesh (a noisy ellipsoid, 40 × 30 × 60 mm, 16 020 triangles) with 10
+// 16k-triangle scan-like mesh (a noisy ellipsoid, 40 × 35 × 150 mm, 16 020 triangles) with 10
 // planned grasps drawn, the camera orbiting once about the object while frames are counted.
 // Run by scripts/bench-viewer; prints one JSON line.
 import { writeFileSync } from 'node:fs';
@@ -13,13 +13,13 @@ function scan() {
   const [n, m] = [90, 90];
   let seed = 1;
   const noise = () => { seed = (seed * 16807) % 2147483647; return (seed / 2147483647 - 0.5) * 0.0006; };
-  const v = ['v 0 0 0.06'];
+  const v = ['v 0 0 0.15'];
   for (let i = 1; i < n; i += 1) {
     const t = (Math.PI * i) / n;
     for (let j = 0; j < m; j += 1) {
       const p = (2 * Math.PI * j) / m;
       const r = 1 + noise() / 0.03;
-      v.push(`v ${0.02 * r * Math.sin(t) * Math.cos(p)} ${0.015 * r * Math.sin(t) * Math.sin(p)} ${0.03 + 0.03 * r * Math.cos(t)}`);
+      v.push(`v ${0.02 * r * Math.sin(t) * Math.cos(p)} ${0.0175 * r * Math.sin(t) * Math.sin(p)} ${0.075 + 0.075 * r * Math.cos(t)}`);
     }
   }
   v.push('v 0 0 0');
@@ -46,12 +46,8 @@ try {
   await page.goto(`${server.url}/`);
   await page.setInputFiles('#upload-file', file);
   await page.waitForFunction(() => document.body.dataset.meshShown);
-  await page.selectOption('#gripper-preset', 'franka-hand');
-  await page.fill('#plan-top', '10');
-  await page.click('#plan-button');
-  await page.waitForFunction(() => document.body.dataset.planState === 'done', null, { timeout: 120000 });
-  const grasps = await page.$$eval('#grasp-list li', (l) => l.length);
-  const fps = await page.evaluate(async (seconds) => {
+  // Frames per second while the camera orbits once about the object in SECONDS.
+  const orbit = () => page.evaluate(async (seconds) => {
     const start = performance.now();
     const frames0 = window.graspdFrames();
     let last = start;
@@ -63,14 +59,22 @@ try {
       };
       requestAnimationFrame(step);
     });
-    return (window.graspdFrames() - frames0) / ((performance.now() - start) / 1000);
+    return Number(((window.graspdFrames() - frames0) / ((performance.now() - start) / 1000)).toFixed(1));
   }, SECONDS);
+  const meshAlone = await orbit();
+  await page.selectOption('#gripper-preset', process.env.GRIPPER || 'franka-hand');
+  await page.fill('#plan-top', '10');
+  await page.fill('#plan-candidates', process.env.CANDIDATES || '3000');
+  await page.click('#plan-button');
+  await page.waitForFunction(() => document.body.dataset.planState === 'done', null, { timeout: 120000 });
+  const grasps = await page.$$eval('#grasp-list li', (l) => l.length);
+  const fps = await orbit();
   const gl = await page.evaluate(() => {
     const c = document.createElement('canvas').getContext('webgl2');
     const ext = c && c.getExtension('WEBGL_debug_renderer_info');
     return ext ? c.getParameter(ext.UNMASKED_RENDERER_WEBGL) : 'unknown';
   });
-  console.log(JSON.stringify({ triangles: mesh.triangles, grasps, seconds: SECONDS, fps: Number(fps.toFixed(1)), renderer: gl, chromium: browser.version() }));
+  console.log(JSON.stringify({ triangles: mesh.triangles, seconds: SECONDS, fps_mesh_alone: meshAlone, grasps, fps_with_grasps: fps, renderer: gl, chromium: browser.version() }));
 } finally {
   await browser.close();
   await server.stop();

@@ -56,11 +56,6 @@ camera.up.set(0, 0, 1);
 camera.position.set(0.3, -0.3, 0.25);
 const controls = new THREE.OrbitControls(camera, canvas);
 controls.enableDamping = true;
-scene.add(new THREE.HemisphereLight(0xffffff, 0x8a8070, 1.6));
-const sun = new THREE.DirectionalLight(0xffffff, 1.6);
-sun.position.set(1, -1.5, 2);
-scene.add(sun);
-
 const objectGroup = new THREE.Group();   // the mesh and the support plane
 const graspGroup = new THREE.Group();    // one child group per planned grasp
 scene.add(objectGroup, graspGroup);
@@ -128,8 +123,23 @@ function showObject(glb) {
   geometry.setIndex(new THREE.BufferAttribute(indices, 1));
   geometry.computeVertexNormals();
   geometry.computeBoundingSphere();
-  // Lambert shading: per-vertex lighting, cheap enough for a software renderer.
-  const material = new THREE.MeshLambertMaterial({ color: 0xcdbf9a, side: THREE.DoubleSide });
+  // Lighting baked into vertex colours (a fixed key light and a sky-ground fill, in the
+  // object frame) and drawn unlit: the cheapest shading, which keeps a software renderer
+  // (no GPU) near interactive rates on scans of tens of thousands of triangles.
+  const base = new THREE.Color(0xcdbf9a);
+  const normals = geometry.getAttribute('normal');
+  const colours = new Float32Array(normals.count * 3);
+  const key = new THREE.Vector3(0.45, -0.6, 0.65).normalize();
+  const n = new THREE.Vector3();
+  for (let i = 0; i < normals.count; i += 1) {
+    n.fromBufferAttribute(normals, i);
+    const light = 0.28 + 0.12 * n.z + 0.7 * Math.max(0, n.dot(key));
+    colours[3 * i] = base.r * light;
+    colours[3 * i + 1] = base.g * light;
+    colours[3 * i + 2] = base.b * light;
+  }
+  geometry.setAttribute('color', new THREE.BufferAttribute(colours, 3));
+  const material = new THREE.MeshBasicMaterial({ vertexColors: true, side: THREE.DoubleSide });
   objectGroup.add(new THREE.Mesh(geometry, material));
   objectRadius = Math.max(geometry.boundingSphere.radius, 1e-3);
   objectCentre = geometry.boundingSphere.center.clone();
@@ -396,6 +406,7 @@ function planRequest() {
   }
   return {
     gripper: Object.keys(overrides).length ? { name: preset, ...overrides } : preset,
+    candidates: Number($('plan-candidates').value) || 1000,
     top: Number($('plan-top').value) || 5,
     seed: Number($('plan-seed').value) || 0,
     support_plane: $('plan-table').checked ? 'auto' : 'none',
