@@ -18,7 +18,9 @@ pub const NDJSON: &str = "application/x-ndjson";
 
 /// A JSON request body (see [`super::json::from_body_limited`]): `Content-Type:
 /// application/json` (or any `+json` type) unless the body is empty; at most the service's
-/// `limits.max_json_bytes` bytes, nested at most `limits.max_json_depth` deep.
+/// `limits.max_json_bytes` bytes, nested at most `limits.max_json_depth` deep, no array
+/// longer than `limits.max_grasps_per_request`, at most `limits.max_json_values()` values;
+/// parsed off the I/O threads.
 pub struct JsonBody<T>(pub T);
 
 fn is_json(content_type: &str) -> bool {
@@ -31,7 +33,7 @@ fn is_json(content_type: &str) -> bool {
     mime == "application/json" || (mime.starts_with("application/") && mime.ends_with("+json"))
 }
 
-impl<T: DeserializeOwned> FromRequest<AppState> for JsonBody<T> {
+impl<T: DeserializeOwned + Send + 'static> FromRequest<AppState> for JsonBody<T> {
     type Rejection = Problem;
 
     async fn from_request(req: Request, state: &AppState) -> Result<Self, Problem> {
@@ -47,10 +49,13 @@ impl<T: DeserializeOwned> FromRequest<AppState> for JsonBody<T> {
             None if !empty => return Err(Problem::unsupported_media_type(None)),
             _ => {}
         }
-        Ok(JsonBody(super::json::from_body_limited(
-            &bytes,
-            limits.max_json_depth,
-        )?))
+        // Parsed on a blocking thread: a 32 MB body takes a while, and the I/O threads keep
+        // answering meanwhile (`/healthz` among them).
+        let parsed =
+            tokio::task::spawn_blocking(move || super::json::from_body_limited(&bytes, &limits))
+                .await
+                .map_err(|e| ServiceError::internal(format!("the body's parse failed: {e}")))??;
+        Ok(JsonBody(parsed))
     }
 }
 

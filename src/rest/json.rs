@@ -93,12 +93,30 @@ fn convert(value: Value, path: &mut String, changed: &mut bool) -> Result<Value,
     }
 }
 
-/// The deepest nesting of arrays and objects in a JSON text (brackets inside strings do not
-/// count). Linear, no allocation: run before parsing, so that a deeply nested body is
-/// refused before any recursion.
-pub fn nesting_depth(bytes: &[u8]) -> usize {
-    let (mut depth, mut deepest) = (0usize, 0usize);
+/// What a linear scan of a JSON text finds before it is parsed (brackets and commas inside
+/// strings do not count).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct JsonShape {
+    /// The deepest nesting of arrays and objects (containers deeper than the scan's
+    /// `max_depth` count here, but not in `values` and `longest_array`).
+    pub depth: usize,
+    /// The values (scalars, arrays, objects; an object's member counts once), counted as
+    /// the separators and openings that delimit them: exact for a well-formed text.
+    pub values: usize,
+    /// The most elements of one array.
+    pub longest_array: usize,
+}
+
+/// Scans `bytes` once, allocating at most `max_depth + 1` counters: refuses a deep, huge or
+/// long body before the parser builds anything. A container of `n` elements (or members)
+/// has `n - 1` commas; the values are the document itself plus every container's elements.
+pub fn json_shape(bytes: &[u8], max_depth: usize) -> JsonShape {
+    // Per open container: its commas so far, whether it holds an element yet, whether it is
+    // an array.
+    let mut open: Vec<(usize, bool, bool)> = Vec::new();
+    let (mut depth, mut deepest, mut values, mut longest) = (0usize, 0usize, 0usize, 0usize);
     let (mut in_string, mut escaped) = (false, false);
+    let mut any = false;
     for &b in bytes {
         if in_string {
             if escaped {
@@ -110,48 +128,99 @@ pub fn nesting_depth(bytes: &[u8]) -> usize {
             }
             continue;
         }
+        if b.is_ascii_whitespace() {
+            continue;
+        }
+        any = true;
+        if !matches!(b, b']' | b'}') && depth <= max_depth {
+            if let Some(top) = open.last_mut() {
+                top.1 = true;
+            }
+        }
         match b {
             b'"' => in_string = true,
             b'[' | b'{' => {
                 depth += 1;
                 deepest = deepest.max(depth);
+                if depth <= max_depth {
+                    open.push((0, false, b == b'['));
+                }
             }
-            b']' | b'}' => depth = depth.saturating_sub(1),
+            b']' | b'}' => {
+                if depth <= max_depth {
+                    if let Some((commas, held, is_array)) = open.pop() {
+                        let elements = if held { commas + 1 } else { 0 };
+                        values += elements;
+                        if is_array {
+                            longest = longest.max(elements);
+                        }
+                    }
+                }
+                depth = depth.saturating_sub(1);
+            }
+            b',' if depth <= max_depth => {
+                if let Some(top) = open.last_mut() {
+                    top.0 += 1;
+                }
+            }
             _ => {}
         }
     }
-    deepest
+    JsonShape {
+        depth: deepest,
+        values: values + usize::from(any),
+        longest_array: longest,
+    }
 }
 
-/// [`from_body_limited`] with the default depth limit.
+/// [`from_body_limited`] with the default limits.
 pub fn from_body<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ServiceError> {
-    from_body_limited(
-        bytes,
-        crate::service::RequestLimits::default().max_json_depth,
-    )
+    from_body_limited(bytes, &crate::service::RequestLimits::default())
 }
 
 /// Parses a request body into `T`: an empty body is `{}` (every field at its default);
 /// lowerCamelCase keys are accepted. Errors are [`ServiceError::InvalidArgument`] whose
 /// field is the JSON path of the offending value (`body` for the document itself), or
-/// [`ServiceError::TooLarge`] (`max_json_depth`) for a body nested deeper than `max_depth`
-/// (checked before parsing).
+/// [`ServiceError::TooLarge`], checked by [`json_shape`] before anything is parsed: a body
+/// nested deeper than `max_json_depth`, an array longer than `max_grasps_per_request` (the
+/// longest list any request holds), or more values than
+/// [`RequestLimits::max_json_values`](crate::service::RequestLimits::max_json_values). The
+/// memory of a parse is so bounded by the limits, not by the body's shape.
 pub fn from_body_limited<T: DeserializeOwned>(
     bytes: &[u8],
-    max_depth: usize,
+    limits: &crate::service::RequestLimits,
 ) -> Result<T, ServiceError> {
     let bytes: &[u8] = if bytes.iter().all(u8::is_ascii_whitespace) {
         b"{}"
     } else {
         bytes
     };
-    let depth = nesting_depth(bytes);
-    if depth > max_depth {
-        return Err(ServiceError::TooLarge {
-            limit: "max_json_depth".into(),
-            value: depth as u64,
-            max: max_depth as u64,
-        });
+    let shape = json_shape(bytes, limits.max_json_depth);
+    let too_large = |limit: &str, value: usize, max: usize| ServiceError::TooLarge {
+        limit: limit.into(),
+        value: value as u64,
+        max: max as u64,
+    };
+    if shape.depth > limits.max_json_depth {
+        return Err(too_large(
+            "max_json_depth",
+            shape.depth,
+            limits.max_json_depth,
+        ));
+    }
+    if shape.longest_array > limits.max_grasps_per_request {
+        return Err(too_large(
+            "max_grasps_per_request",
+            shape.longest_array,
+            limits.max_grasps_per_request,
+        ));
+    }
+    if shape.values > limits.max_json_values() {
+        return Err(too_large(
+            "max_json_values",
+            shape.values,
+            limits.max_json_values(),
+        ));
     }
     let value: Value = serde_json::from_slice(bytes)
         .map_err(|e| ServiceError::invalid("body", format!("the body is not valid JSON: {e}")))?;
@@ -194,17 +263,87 @@ mod tests {
     use super::*;
     use serde_json::json;
 
+    /// The values, depth and longest array of a parsed document, counted on the tree.
+    fn shape_of(v: &Value, depth: usize, out: &mut JsonShape) {
+        out.values += 1;
+        out.depth = out
+            .depth
+            .max(depth + usize::from(v.is_array() || v.is_object()));
+        match v {
+            Value::Array(a) => {
+                out.longest_array = out.longest_array.max(a.len());
+                a.iter().for_each(|x| shape_of(x, depth + 1, out));
+            }
+            Value::Object(m) => m.values().for_each(|x| shape_of(x, depth + 1, out)),
+            _ => {}
+        }
+    }
+
     #[test]
-    fn nesting_depth_ignores_strings() {
-        assert_eq!(nesting_depth(b"{}"), 1);
-        assert_eq!(nesting_depth(b"1"), 0);
-        assert_eq!(nesting_depth(br#"{"a": [[1], {"b": []}]}"#), 4);
-        assert_eq!(nesting_depth(br#"{"a": "[[[[{{{\"[["}"#), 1);
+    fn the_scan_counts_what_the_parser_builds_and_ignores_strings() {
+        let docs = [
+            "{}",
+            "[]",
+            "1",
+            " true ",
+            r#""a,[b]""#,
+            r#"{"a": [[1], {"b": []}]}"#,
+            r#"{"a": "[[[[{{{\"[[,,", "b": [1, -2.5e3, null, false, "x,y"], "c": {}}"#,
+            r#"{"grasps": [{"tip_pose": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]], "opening": 0.05}, {"contacts": [[0,0,0],[1,0,0]]}], "settings": {"metrics": ["force_closure"], "mu": 0.5}}"#,
+            "[[], [[]], [1, [2, 3, [4]]]]",
+        ];
+        for d in docs {
+            let v: Value = serde_json::from_str(d).unwrap();
+            let mut want = JsonShape {
+                depth: 0,
+                values: 0,
+                longest_array: 0,
+            };
+            shape_of(&v, 0, &mut want);
+            assert_eq!(json_shape(d.as_bytes(), 64), want, "{d}");
+        }
         let deep = format!("{}{}", "[".repeat(100), "]".repeat(100));
-        assert_eq!(nesting_depth(deep.as_bytes()), 100);
-        let e = from_body_limited::<serde_json::Value>(deep.as_bytes(), 64).unwrap_err();
+        assert_eq!(
+            json_shape(deep.as_bytes(), 64).depth,
+            100,
+            "the true depth, past the limit too"
+        );
+        let e = from_body::<serde_json::Value>(deep.as_bytes()).unwrap_err();
         assert_eq!(e.kind(), crate::service::ErrorKind::TooLarge);
-        assert!(e.to_string().contains("max_json_depth: 100"), "{e}");
+        assert!(e.to_string().contains("max_json_depth"), "{e}");
+    }
+
+    #[test]
+    fn long_arrays_and_many_values_are_refused_before_parsing() {
+        let limits = crate::service::RequestLimits {
+            max_grasps_per_request: 10,
+            ..Default::default()
+        };
+        let grasps = |n: usize| {
+            let one = r#"{"contacts": [[0,0,0],[1,0,0]]}"#;
+            format!(r#"{{"grasps": [{}]}}"#, vec![one; n].join(","))
+        };
+        assert!(
+            from_body_limited::<crate::service::ScoreRequest>(grasps(10).as_bytes(), &limits)
+                .is_ok()
+        );
+        let e = from_body_limited::<crate::service::ScoreRequest>(grasps(11).as_bytes(), &limits)
+            .unwrap_err();
+        assert_eq!(e.kind(), crate::service::ErrorKind::TooLarge);
+        assert!(e.to_string().contains("max_grasps_per_request"), "{e}");
+        // Many values in short arrays: 10^4 numbers in arrays of 10, 4 deep.
+        let mut nested = "0".to_string();
+        for _ in 0..4 {
+            nested = format!("[{}]", [nested.as_str(); 10].join(","));
+        }
+        let shape = json_shape(nested.as_bytes(), 64);
+        assert_eq!(
+            (shape.values, shape.longest_array, shape.depth),
+            (11_111, 10, 4)
+        );
+        assert!(shape.values > limits.max_json_values());
+        let e = from_body_limited::<serde_json::Value>(nested.as_bytes(), &limits).unwrap_err();
+        assert!(e.to_string().contains("max_json_values"), "{e}");
     }
 
     #[test]

@@ -40,6 +40,14 @@ impl Default for RequestLimits {
     }
 }
 
+/// JSON values allowed per grasp a request may hold, in [`RequestLimits::max_json_values`]:
+/// a tip-pose grasp is about 25 (16 numbers, 5 arrays, the opening, the object), a
+/// contacts-and-normals grasp 17.
+pub const JSON_VALUES_PER_GRASP: usize = 64;
+
+/// JSON values allowed besides the grasps (the settings, a plan request's fields).
+pub const JSON_VALUES_BESIDES_GRASPS: usize = 4096;
+
 fn too_large(limit: &str, value: usize, max: usize) -> ServiceError {
     ServiceError::TooLarge {
         limit: limit.into(),
@@ -49,6 +57,17 @@ fn too_large(limit: &str, value: usize, max: usize) -> ServiceError {
 }
 
 impl RequestLimits {
+    /// Most JSON values (scalars, arrays and objects) in one REST body:
+    /// [`JSON_VALUES_PER_GRASP`] × `max_grasps_per_request` + [`JSON_VALUES_BESIDES_GRASPS`]
+    /// (644,096 by default). A parsed value costs tens of bytes, so this bounds the memory of
+    /// parsing a body to tens of MB whatever its shape; the byte cap (`max_json_bytes`) alone
+    /// does not (a 31 MB body of a million tiny grasps parses to over 1 GB).
+    pub fn max_json_values(&self) -> usize {
+        JSON_VALUES_PER_GRASP
+            .saturating_mul(self.max_grasps_per_request)
+            .saturating_add(JSON_VALUES_BESIDES_GRASPS)
+    }
+
     /// Checks the Monte Carlo sample count (`field` for the error message's context).
     pub(crate) fn check_samples(&self, samples: usize) -> Result<(), ServiceError> {
         if samples > self.max_samples {

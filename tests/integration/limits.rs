@@ -606,3 +606,205 @@ async fn deadlines_end_plans_on_both_transports_and_free_the_pool() {
     s.wait_idle(Duration::from_secs(10)).await;
     s.stop().await;
 }
+
+/// Four 31 MB score bodies of a million tiny grasps each (under the 32 MB byte cap) at once:
+/// each is refused with 413 naming `max_grasps_per_request`, and `/healthz` answers at once
+/// meanwhile (the bodies are scanned, and never parsed whole, off the I/O threads).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bodies_of_a_million_grasps_are_refused_without_stalling_the_server() {
+    let s = Server::start(in_process::two_threads(), true).await;
+    let id = s.id_of("box.obj").await;
+    let mut body = String::from(r#"{"grasps":["#);
+    for i in 0..1_000_000 {
+        if i > 0 {
+            body.push(',');
+        }
+        body.push_str(r#"{"contacts":[[0,0,0],[1,0,0]]}"#);
+    }
+    body.push_str("]}");
+    assert!(body.len() > 29 << 20 && body.len() < RequestLimits::default().max_json_bytes);
+    let body = bytes::Bytes::from(body);
+    let url = s.url(&format!("/v1/meshes/{id}/score"));
+    let posts: Vec<_> = (0..4)
+        .map(|_| {
+            let req = s
+                .http
+                .post(&url)
+                .header(CONTENT_TYPE, "application/json")
+                .body(body.clone());
+            tokio::spawn(async move {
+                let t0 = Instant::now();
+                let r = req.send().await.unwrap();
+                (r.status(), r.json::<Value>().await.unwrap(), t0.elapsed())
+            })
+        })
+        .collect();
+    // The probe keeps answering while the bodies arrive and are refused.
+    let mut slowest = Duration::ZERO;
+    while !posts.iter().all(|p| p.is_finished()) {
+        let t0 = Instant::now();
+        let r = s.http.get(s.url("/healthz")).send().await.unwrap();
+        assert_eq!(r.status(), StatusCode::OK);
+        slowest = slowest.max(t0.elapsed());
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    for p in posts {
+        let (status, problem, took) = p.await.unwrap();
+        assert_eq!(status, StatusCode::PAYLOAD_TOO_LARGE, "{problem}");
+        assert!(
+            problem["detail"]
+                .as_str()
+                .unwrap()
+                .contains("max_grasps_per_request"),
+            "{problem}"
+        );
+        assert!(took < Duration::from_secs(20), "refused after {took:?}");
+    }
+    assert!(
+        slowest < Duration::from_secs(1),
+        "/healthz took {slowest:?}"
+    );
+    s.stop().await;
+}
+
+/// Reads from `s` until the server closes it (or `within` passes): whether it closed, and
+/// what it sent.
+async fn closed_by_server(s: &mut tokio::net::TcpStream, within: Duration) -> (bool, String) {
+    use tokio::io::AsyncReadExt;
+    let mut got = Vec::new();
+    let mut buf = [0u8; 4096];
+    let t0 = Instant::now();
+    while t0.elapsed() < within {
+        match tokio::time::timeout(within - t0.elapsed(), s.read(&mut buf)).await {
+            Ok(Ok(0)) | Ok(Err(_)) => return (true, String::from_utf8_lossy(&got).into()),
+            Ok(Ok(n)) => got.extend_from_slice(&buf[..n]),
+            Err(_) => break,
+        }
+    }
+    (false, String::from_utf8_lossy(&got).into())
+}
+
+/// Slow and idle clients cannot hold the server: a connection that sends nothing, one that
+/// sends half a request header, and a kept-alive one that asks nothing more are each closed
+/// after `--header-timeout`; past `--max-connections` an HTTP client is answered 503 with a
+/// problem document and a gRPC connection is closed; meanwhile (under the cap) a normal
+/// client keeps getting answers on both transports.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn slow_and_idle_connections_are_closed_and_capped() {
+    use graspd::middleware::listener::ConnLimits;
+    use tokio::io::AsyncWriteExt;
+    use tokio::net::TcpStream;
+    let timeout = Duration::from_millis(800);
+    let (running, _dir) = in_process::start(
+        in_process::two_threads(),
+        false,
+        OpsConfig {
+            connections: ConnLimits {
+                max_connections: 8,
+                header_timeout: timeout,
+            },
+            ..OpsConfig::default()
+        },
+    )
+    .await;
+    let http = running.http_addr;
+    let healthz = || async move {
+        reqwest::Client::new()
+            .get(format!("http://{http}/healthz"))
+            .send()
+            .await
+            .map(|r| r.status())
+    };
+
+    // Six slow clients held open: nothing, half a header, one request then silence.
+    let mut silent = TcpStream::connect(http).await.unwrap();
+    let mut partial = Vec::new();
+    for _ in 0..4 {
+        let mut s = TcpStream::connect(http).await.unwrap();
+        s.write_all(b"GET /healthz HTTP/1.1\r\nhost: x\r\nx-slow: ")
+            .await
+            .unwrap();
+        partial.push(s);
+    }
+    let mut kept = TcpStream::connect(http).await.unwrap();
+    kept.write_all(b"GET /healthz HTTP/1.1\r\nhost: x\r\n\r\n")
+        .await
+        .unwrap();
+    let t0 = Instant::now();
+    // Under the cap, a normal client is answered while they are held.
+    assert_eq!(healthz().await.unwrap(), StatusCode::OK);
+    let mut grpc = GraspPlannerClient::new(
+        Channel::from_shared(format!("http://{}", running.grpc_addr))
+            .unwrap()
+            .connect()
+            .await
+            .unwrap(),
+    );
+    grpc.list_meshes(proto::ListMeshesRequest::default())
+        .await
+        .unwrap();
+
+    // Each slow one is closed after the timeout (the kept-alive one after its answer).
+    let within = timeout * 3;
+    let (closed, sent) = closed_by_server(&mut silent, within).await;
+    assert!(closed && sent.is_empty(), "silent: {closed} {sent:?}");
+    for s in &mut partial {
+        let (closed, _) = closed_by_server(s, within).await;
+        assert!(
+            closed,
+            "a half-sent header is still open after {:?}",
+            t0.elapsed()
+        );
+    }
+    let (closed, sent) = closed_by_server(&mut kept, within).await;
+    assert!(
+        closed && sent.starts_with("HTTP/1.1 200"),
+        "kept-alive: {closed} {sent:?}"
+    );
+    assert!(
+        t0.elapsed() >= timeout,
+        "closed before the timeout: {:?}",
+        t0.elapsed()
+    );
+
+    // Past the cap: 8 held, the 9th HTTP client is refused clearly, a gRPC one closed.
+    let mut held = Vec::new();
+    for _ in 0..8 {
+        held.push(TcpStream::connect(http).await.unwrap());
+    }
+    tokio::time::sleep(Duration::from_millis(50)).await;
+    let mut ninth = TcpStream::connect(http).await.unwrap();
+    let (closed, sent) = closed_by_server(&mut ninth, Duration::from_secs(2)).await;
+    assert!(closed, "{sent}");
+    assert!(sent.starts_with("HTTP/1.1 503"), "{sent}");
+    assert!(
+        sent.contains("retry-after: 1") && sent.contains("--max-connections"),
+        "{sent}"
+    );
+    drop(grpc);
+    let mut grpc_held = Vec::new();
+    for _ in 0..8 {
+        grpc_held.push(TcpStream::connect(running.grpc_addr).await.unwrap());
+    }
+    tokio::time::sleep(Duration::from_millis(50)).await;
+    let mut over = TcpStream::connect(running.grpc_addr).await.unwrap();
+    let (closed, sent) = closed_by_server(&mut over, Duration::from_secs(2)).await;
+    assert!(
+        closed && sent.is_empty(),
+        "gRPC over the cap: {closed} {sent:?}"
+    );
+    // Once the held ones time out, there is room again.
+    let t1 = Instant::now();
+    loop {
+        if let Ok(StatusCode::OK) = healthz().await {
+            break;
+        }
+        assert!(
+            t1.elapsed() < timeout * 4,
+            "no room after the held connections timed out"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    drop((held, grpc_held));
+    running.shutdown().await.unwrap();
+}
