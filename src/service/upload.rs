@@ -46,9 +46,14 @@ fn now_ms() -> u64 {
 impl Service {
     /// `UploadMesh`: stores the mesh in `body` and returns its metadata. Idempotent: the same
     /// bytes with the same options return the existing mesh. Nothing is stored unless the
-    /// mesh parses; the store is never left with a partial mesh. The parse takes an
-    /// admission ticket (`Overloaded` when the pool is full) and must finish by the
-    /// request's deadline (`DeadlineExceeded`).
+    /// mesh parses; the store is never left with a partial mesh. An overloaded pool refuses
+    /// the upload before its body is read (`Overloaded`); the parse takes an admission
+    /// ticket and must finish by the request's deadline (`DeadlineExceeded`).
+    ///
+    /// The body goes to the staging file only, never into memory whole: the file is read
+    /// back inside the compute jobs that detect its format and parse it, so the bytes of
+    /// uploads in memory at once are at most those of the jobs running (one per compute
+    /// thread), however many uploads arrive together.
     pub async fn upload_mesh<S>(
         &self,
         meta: UploadMeta,
@@ -69,6 +74,9 @@ impl Service {
                 ));
             }
         }
+        // Refused before a byte is read when the pool is already full (the parse takes its own
+        // ticket later).
+        drop(self.admit()?);
         let limits = self.config().mesh_limits;
         let max = limits.max_bytes as u64;
         let path = self
@@ -94,14 +102,14 @@ impl Service {
             .await
             .map_err(|e| staging_error("create", e))?;
         let mut hasher = blake3::Hasher::new();
-        let mut bytes = Vec::new();
+        let mut size_bytes = 0u64;
         let mut body = std::pin::pin!(body);
         while let Some(chunk) = body.next().await {
             let chunk = chunk?;
-            if bytes.len() as u64 + chunk.len() as u64 > max {
+            if size_bytes + chunk.len() as u64 > max {
                 return Err(ServiceError::TooLarge {
                     limit: "max_mesh_bytes".into(),
-                    value: bytes.len() as u64 + chunk.len() as u64,
+                    value: size_bytes + chunk.len() as u64,
                     max,
                 });
             }
@@ -109,11 +117,11 @@ impl Service {
             file.write_all(&chunk)
                 .await
                 .map_err(|e| staging_error("write", e))?;
-            bytes.extend_from_slice(&chunk);
+            size_bytes += chunk.len() as u64;
         }
         file.flush().await.map_err(|e| staging_error("write", e))?;
         drop(file);
-        if bytes.is_empty() {
+        if size_bytes == 0 {
             return Err(ServiceError::InvalidMesh {
                 message: "the upload is empty: send the mesh file's bytes".into(),
             });
@@ -124,9 +132,28 @@ impl Service {
             .and_then(|n| std::path::Path::new(n).extension())
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
+        // The staged file, read back on a compute thread.
+        let staged_bytes = {
+            let path = path.clone();
+            move || {
+                std::fs::read(&path).map_err(|e| ServiceError::Unavailable {
+                    message: format!("cannot read the staging file back: {e}"),
+                })
+            }
+        };
         let format = match explicit {
             Some(f) => f,
-            None => MeshFormat::detect(&bytes, hint.as_deref())?,
+            None => {
+                let _ticket = self.admit()?;
+                let read = staged_bytes.clone();
+                let detect = self.pool().run(Op::Parse, move || {
+                    Ok::<_, ServiceError>(MeshFormat::detect(&read()?, hint.as_deref())?)
+                });
+                match tokio::time::timeout_at(deadline, detect).await {
+                    Ok(r) => r??,
+                    Err(_) => return Err(self.deadline_exceeded(start)),
+                }
+            }
         };
         let id = mesh_id(&hasher.finalize(), format, units);
         if let Some(existing) = self.store().info(&id).await? {
@@ -144,11 +171,10 @@ impl Service {
             limits,
             name: meta.name.clone(),
         };
-        let size_bytes = bytes.len() as u64;
         let _ticket = self.admit()?;
-        let parse = self
-            .pool()
-            .run(Op::Parse, move || Mesh::load_bytes(&bytes, &opts));
+        let parse = self.pool().run(Op::Parse, move || {
+            Ok::<_, ServiceError>(Mesh::load_bytes(&staged_bytes()?, &opts)?)
+        });
         // Past the deadline the parse future is dropped: a parse still queued is skipped.
         let mesh = match tokio::time::timeout_at(deadline, parse).await {
             Ok(r) => r??,

@@ -305,7 +305,8 @@ async fn counters_move_with_events_and_every_family_is_exposed() {
     }
     assert!(!first.contains("graspd_requests_total"), "{first}");
 
-    // An upload (a parse job), then a score of one grasp (a cache hit and a score job).
+    // An upload (a format-detection job and a parse job: the upload names no format), then a
+    // score of one grasp (a cache hit and a score job).
     let box_obj = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/meshes/box.obj")).unwrap();
     let size = box_obj.len() as f64;
     let (status, info) = body(
@@ -333,7 +334,7 @@ async fn counters_move_with_events_and_every_family_is_exposed() {
     let (status, scored) = body(app.clone().oneshot(score()).await.unwrap()).await;
     assert_eq!(status, StatusCode::OK, "{scored}");
 
-    // A cache miss: the mesh is parsed again from the store (a third job).
+    // A cache miss: the mesh is parsed again from the store (a fourth job).
     let mesh_id = id.parse().unwrap();
     service.cache().remove(&mesh_id).await;
     service
@@ -358,7 +359,7 @@ async fn counters_move_with_events_and_every_family_is_exposed() {
     };
     let score_route = "/v1/meshes/{id}/score";
     for (name, labels, v) in [
-        ("graspd_compute_jobs_total", vec![], 3.0),
+        ("graspd_compute_jobs_total", vec![], 4.0),
         ("graspd_compute_jobs_panicked_total", vec![], 0.0),
         ("graspd_compute_jobs_in_flight", vec![], 0.0),
         ("graspd_compute_queued", vec![], 0.0),
@@ -395,8 +396,9 @@ async fn counters_move_with_events_and_every_family_is_exposed() {
     assert!(value(&s, "graspd_cache_bytes", &[]).unwrap() > 0.0);
     check_readme_families(&text, Format::Prometheus);
 
-    // A deadline: an upload whose parse waits behind a job that holds the only thread; the
-    // parse, dropped before it started, is skipped (not counted as a job).
+    // A deadline: an upload whose format detection waits behind a job that holds the only
+    // thread; the detection, dropped before it started, is skipped (not counted as a job):
+    // one more job, the blocker.
     let (release, blocked) = std::sync::mpsc::channel::<()>();
     let blocker = tokio::spawn({
         let pool = service.pool().clone();
@@ -419,7 +421,7 @@ async fn counters_move_with_events_and_every_family_is_exposed() {
     let s = samples(&scrape().await);
     for (name, labels, v) in [
         ("graspd_deadline_exceeded_total", vec![], 1.0),
-        ("graspd_compute_jobs_total", vec![], 4.0),
+        ("graspd_compute_jobs_total", vec![], 5.0),
         ("graspd_meshes_stored", vec![], 1.0),
     ] {
         assert_eq!(value(&s, name, &labels), Some(v), "{name}{labels:?}");
