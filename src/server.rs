@@ -9,7 +9,7 @@
 //! tracing, request counts and latencies in the service's [`crate::telemetry`], API keys,
 //! shutdown) and one accept loop per listener (plain TCP or TLS).
 
-use crate::middleware::listener::Incoming;
+use crate::middleware::listener::{Incoming, Refusal, KEEPALIVE_INTERVAL, KEEPALIVE_TIMEOUT};
 use crate::middleware::tls::{TlsAcceptors, TlsFiles};
 use crate::middleware::{auth::ApiKeys, Ops, OpsLayer, Transport};
 use crate::service::{
@@ -63,6 +63,8 @@ pub struct OpsConfig {
     pub tls: Option<TlsFiles>,
     /// How long in-flight requests get to finish at shutdown before they are aborted.
     pub shutdown_grace: Duration,
+    /// What each listener lets its clients hold (connections, header timeout).
+    pub connections: crate::middleware::listener::ConnLimits,
 }
 
 impl Default for OpsConfig {
@@ -71,6 +73,7 @@ impl Default for OpsConfig {
             api_keys: Vec::new(),
             tls: None,
             shutdown_grace: Duration::from_secs(10),
+            connections: Default::default(),
         }
     }
 }
@@ -237,12 +240,16 @@ pub async fn start_with(
             tls.as_ref().map(|t| t.grpc.clone()),
             ops.drain.clone(),
             signal(rx.clone()),
+            ops_config.connections,
+            Refusal::Close,
         )
         .map_err(serve_err)?;
         let layer = OpsLayer::new(ops.clone(), Transport::Grpc);
         let stop = signal(rx.clone());
         tokio::spawn(async move {
             tonic::transport::Server::builder()
+                .http2_keepalive_interval(Some(KEEPALIVE_INTERVAL))
+                .http2_keepalive_timeout(Some(KEEPALIVE_TIMEOUT))
                 .layer(layer)
                 .add_routes(routes)
                 .serve_with_incoming_shutdown(incoming.into_stream(), stop)
@@ -258,14 +265,15 @@ pub async fn start_with(
             tls.as_ref().map(|t| t.http.clone()),
             ops.drain.clone(),
             signal(rx.clone()),
+            ops_config.connections,
+            Refusal::Http,
         )
         .map_err(serve_err)?;
         let stop = signal(rx.clone());
+        let limits = ops_config.connections;
         tokio::spawn(async move {
-            axum::serve(incoming, app)
-                .with_graceful_shutdown(stop)
-                .await
-                .map_err(|e| e.to_string())
+            crate::middleware::listener::serve_http(incoming, app, limits, stop).await;
+            Ok::<(), String>(())
         })
     };
     service.set_ready(true);

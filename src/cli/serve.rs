@@ -128,6 +128,15 @@ pub struct Args {
     /// are aborted (`10s`, `500ms`, `2m`, or seconds).
     #[arg(long, env = "GRASPD_SHUTDOWN_GRACE", default_value = "10s", value_parser = parse_duration)]
     pub shutdown_grace: Duration,
+    /// Most connections each listener holds at once; past it an HTTP client gets 503 with
+    /// Retry-After and a gRPC client's connection is closed.
+    #[arg(long, env = "GRASPD_MAX_CONNECTIONS", default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    pub max_connections: u32,
+    /// Longest wait for a new connection's first byte (an HTTP/2 client's preface) and for
+    /// each HTTP/1 request's whole header, keep-alive waits included; then the connection is
+    /// closed (`10s`, `500ms`, or seconds).
+    #[arg(long, env = "GRASPD_HEADER_TIMEOUT", default_value = "10s", value_parser = parse_duration)]
+    pub header_timeout: Duration,
 }
 
 /// `"10s"`, `"500ms"`, `"2m"`, `"1h"` or plain seconds (`"1.5"`) → a duration.
@@ -206,6 +215,14 @@ pub fn run(a: Args) -> Result<(), CliError> {
         .to_string()
         .into());
     }
+    if a.header_timeout.is_zero() {
+        return Err(
+            "--header-timeout 0 would close every connection at once: give a positive \
+                    duration (default 10s)"
+                .to_string()
+                .into(),
+        );
+    }
     let preload = Some(a.preload.clone()).filter(|_| !a.no_preload);
     if let Some(p) = &preload {
         if !p.is_dir() {
@@ -255,6 +272,10 @@ pub fn run(a: Args) -> Result<(), CliError> {
             _ => None,
         },
         shutdown_grace: a.shutdown_grace,
+        connections: graspd::middleware::listener::ConnLimits {
+            max_connections: a.max_connections as usize,
+            header_timeout: a.header_timeout,
+        },
     };
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(if a.io_threads == 0 { 2 } else { a.io_threads })
