@@ -730,6 +730,14 @@ async fn plan_json_and_ndjson_on_the_pawn() {
     )
     .await;
     assert_eq!(p["field"], "candidates");
+    // A huge `top` (schemathesis found one that aborted the server on a 232 TB allocation).
+    let p = problem(
+        s.post_json(&path, &json!({"top": 29_020_450_999_476_u64}), None)
+            .await,
+        400,
+    )
+    .await;
+    assert_eq!(p["field"], "top", "{p}");
     let p = problem(
         s.post_json(&path, &json!({"gripper": "robotiq-3f"}), None)
             .await,

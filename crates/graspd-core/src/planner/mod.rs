@@ -328,8 +328,8 @@ impl Planning<'_> {
         order.sort_by(|&a, &b| values[b].total_cmp(&values[a]).then(a.cmp(&b)));
         // Best first, at most SCREEN_PER_CLUSTER of the candidates that non-maximum
         // suppression would take for one grasp: the search keeps one of them.
-        let want = (SCREEN_PER_GRASP * req.top).max(SCREEN_MIN);
-        let mut chosen: Vec<usize> = Vec::with_capacity(want);
+        let want = SCREEN_PER_GRASP.saturating_mul(req.top).max(SCREEN_MIN);
+        let mut chosen: Vec<usize> = Vec::with_capacity(want.min(order.len()));
         for &i in &order {
             if chosen.len() >= want {
                 break;

@@ -151,8 +151,14 @@ impl PlanRequest {
                 ),
             );
         }
-        if self.top == 0 {
-            return bad("top", "must be at least 1".into());
+        if self.top == 0 || self.top > MAX_CANDIDATES {
+            return bad(
+                "top",
+                format!(
+                    "must be between 1 and {MAX_CANDIDATES} (the most candidates), got {}",
+                    self.top
+                ),
+            );
         }
         if self.score.support_plane != SupportPlaneSpec::Auto {
             return bad(
