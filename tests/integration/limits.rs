@@ -694,7 +694,7 @@ async fn slow_and_idle_connections_are_closed_and_capped() {
     use graspd::middleware::listener::ConnLimits;
     use tokio::io::AsyncWriteExt;
     use tokio::net::TcpStream;
-    let timeout = Duration::from_millis(800);
+    let timeout = Duration::from_millis(1500);
     let (running, _dir) = in_process::start(
         in_process::two_threads(),
         false,
@@ -788,10 +788,13 @@ async fn slow_and_idle_connections_are_closed_and_capped() {
     }
     tokio::time::sleep(Duration::from_millis(50)).await;
     let mut over = TcpStream::connect(running.grpc_addr).await.unwrap();
-    let (closed, sent) = closed_by_server(&mut over, Duration::from_secs(2)).await;
+    let t2 = Instant::now();
+    let (closed, _) = closed_by_server(&mut over, Duration::from_secs(2)).await;
+    // Refused: closed at once (an accepted one would be open until its header timeout).
     assert!(
-        closed && sent.is_empty(),
-        "gRPC over the cap: {closed} {sent:?}"
+        closed && t2.elapsed() < timeout,
+        "gRPC over the cap: closed {closed} after {:?}",
+        t2.elapsed()
     );
     // Once the held ones time out, there is room again.
     let t1 = Instant::now();

@@ -30,7 +30,12 @@ pub enum Metric {
     ForceClosure,
     /// Least contact force holding the object against gravity (N; lower is better).
     GravityResistance,
-    /// Sampled Ferrari-Canny, the report's (1/N; higher is better).
+    /// Sampled Ferrari-Canny, the report's (1/N; higher is better). A grasp not in force
+    /// closure has every sample infeasible, which the report reads as `inf` and so it is
+    /// reported; wherever a higher score ranks better (the planner's ranking, `min_score`)
+    /// it ranks as 0, the worst. Its wrench space mixes N and N·m unnormalised, so it grows
+    /// with the object's size `L` as about `L` while torques dominate (a small part) and
+    /// levels off once the forces do.
     FerrariCanny,
     /// Exact Ferrari-Canny, certified branch and bound (1/N; higher is better).
     FerrariCannyExact,

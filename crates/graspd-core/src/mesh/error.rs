@@ -84,6 +84,16 @@ pub enum MeshError {
         limit: f64,
     },
 
+    /// The mesh's bounding box is smaller than [`MIN_EXTENT`](super::MIN_EXTENT) along
+    /// every axis (after unit conversion).
+    #[error("the mesh is only {extent:.3e} m across, below the {limit:.0e} m (0.1 µm) any graspable object spans: check the units the file was read in (the `units` option: m, cm, mm or in) and its export settings")]
+    TooSmall {
+        /// The largest extent of its bounding box (m).
+        extent: f64,
+        /// The bound (m).
+        limit: f64,
+    },
+
     /// A face refers to a vertex that does not exist.
     #[error("{}face index {index} out of range (file has {vertex_count} vertices)", fmt_at(*format, *line, *face))]
     IndexOutOfRange {

@@ -38,7 +38,7 @@ pub use mass::{mass_properties, MassProperties};
 pub use mesh::Mesh;
 pub use query::{RayHit, SurfacePoint};
 pub use raw::RawMesh;
-pub use repair::{RepairOptions, MAX_COORDINATE};
+pub use repair::{RepairOptions, MAX_COORDINATE, MIN_EXTENT};
 pub(crate) use report::units_warning;
 pub use report::{BoundingBox, MeshReport};
 pub use units::{MeshLimits, Units};

@@ -103,6 +103,13 @@ pub(crate) fn repair(raw: RawMesh, opts: &RepairOptions) -> Result<Repaired, Mes
             hi = hi.sup(p);
         }
     }
+    let extent = (hi - lo).amax();
+    if extent < MIN_EXTENT {
+        return Err(MeshError::TooSmall {
+            extent,
+            limit: MIN_EXTENT,
+        });
+    }
     let diagonal = (hi - lo).norm();
     let tol = match opts.absolute_weld_tolerance {
         Some(t) if t.is_finite() && t >= 0.0 => t,
@@ -245,6 +252,14 @@ pub(crate) fn repair(raw: RawMesh, opts: &RepairOptions) -> Result<Repaired, Mes
 /// properties (volume ~ L³, inertia ~ L⁵) and every metric on it would be meaningless; such
 /// coordinates come from wrong units or a broken export.
 pub const MAX_COORDINATE: f64 = 1000.0;
+
+/// The smallest largest extent (m) of a mesh's bounding box: 0.1 µm. A smaller mesh is
+/// refused ([`MeshError::TooSmall`]): the absolute tolerances of contacts and welding
+/// (1e-9 m) reach its size (below ~10 nm two contacts on opposite faces read as one point),
+/// while every verdict is the same from 0.1 µm to 1 km (the metrics are solved scale-free);
+/// so small a size comes from wrong units (a file in metres read as millimetres twice over)
+/// or a broken export.
+pub const MIN_EXTENT: f64 = 1e-7;
 
 /// Coordinates below this magnitude (m) are set to zero: far below any meaningful scale,
 /// and subnormal values make parry's BVH builder index out of bounds.

@@ -82,3 +82,77 @@ proptest! {
         prop_assert!((rc.successes as i64 - rt.successes as i64).abs() <= 3, "contacts rfc {} vs {}", rc.successes, rt.successes);
     }
 }
+
+/// The same grasp on the same cube at sides of 1 µm, 1 mm, 1 m and 1 km gives the same
+/// verdicts: force closure, the gravity resistance (the centre of mass is the torque
+/// reference, so it is the same force at every size), robust force closure with the contact
+/// noise scaled with the cube (the same seeded draws, so the same probability), and
+/// Ferrari-Canny finite and positive, sampled and exact. A mesh below the smallest size is
+/// refused with an error naming it and the units option.
+#[test]
+fn verdicts_are_the_same_from_a_micrometre_to_a_kilometre() {
+    use graspd_core::grasp::GraspSpec;
+    use graspd_core::mesh::{Mesh, MeshError, RepairOptions};
+    use graspd_core::score::score_spec;
+    let cube = |a: f64| {
+        Mesh::from_raw(
+            graspd_core::shapes::box_mesh_subdivided(Vector3::new(a, a, a), 2),
+            &RepairOptions::default(),
+        )
+    };
+    let mut seen = Vec::new();
+    for a in [1e-6, 1e-3, 1.0, 1e3] {
+        let mesh = cube(a).unwrap();
+        let bb = mesh.report().bounding_box;
+        let mid = |k: usize| 0.5 * (bb.min[k] + bb.max[k]);
+        let spec: GraspSpec = serde_json::from_value(serde_json::json!({
+            "contacts": [[bb.min[0], mid(1), mid(2)], [bb.max[0], mid(1), mid(2)]]
+        }))
+        .unwrap();
+        let s = ScoreSettings {
+            metrics: vec![
+                Metric::ForceClosure,
+                Metric::GravityResistance,
+                Metric::FerrariCanny,
+                Metric::FerrariCannyExact,
+                Metric::RobustForceClosure,
+            ],
+            samples: 200,
+            sigma: 0.1 * a,
+            exact_tolerance: 1e-2,
+            frame: Frame::CenterOfMass,
+            ..ScoreSettings::default()
+        };
+        let g = score_spec(&mesh, &spec, 0, &s).unwrap();
+        let fc = g.ferrari_canny.unwrap();
+        let exact = g.ferrari_canny_exact.unwrap();
+        assert!(
+            fc.is_finite() && fc > 0.0,
+            "side {a}: sampled Ferrari-Canny {fc}"
+        );
+        assert!(
+            exact.is_finite() && exact > 0.0,
+            "side {a}: exact Ferrari-Canny {exact}"
+        );
+        seen.push((
+            a,
+            g.force_closure.unwrap(),
+            g.gravity_resistance.unwrap(),
+            g.robust_force_closure.unwrap().p,
+        ));
+    }
+    let (_, fc0, gr0, p0) = seen[0];
+    assert!(fc0, "{seen:?}");
+    for &(a, fc, gr, p) in &seen[1..] {
+        assert_eq!(fc, fc0, "side {a}: {seen:?}");
+        assert!(
+            rel(gr, gr0) < 1e-9,
+            "side {a}: gravity resistance {gr} against {gr0}"
+        );
+        assert_eq!(p, p0, "side {a}: robust force closure {seen:?}");
+    }
+    match cube(1e-9) {
+        Err(e @ MeshError::TooSmall { .. }) => assert!(e.to_string().contains("units"), "{e}"),
+        other => panic!("a 1 nm cube: {other:?}"),
+    }
+}

@@ -61,22 +61,73 @@ struct PlanarPath {
 
 /// `contact_forces_exist` for one grasp map and friction cone, prepared once and solved for
 /// many wrenches.
+///
+/// Solved scale-free: the torque rows of `G` and of `w` are divided by the grasp's lever
+/// `L` (the largest torque per unit force of a column of `G`, m), which leaves the feasible
+/// forces and their norm unchanged (both sides of each torque equation are divided alike)
+/// but makes `G`'s columns of unit size, so the solvers' tolerances mean the same on a
+/// 0.1 mm part as on a 1 km one.
 #[derive(Debug, Clone)]
 pub struct ForceProblem {
     map: GraspMap,
+    /// `map` with its torque rows divided by `lever`.
+    scaled: GraspMap,
+    /// `L` (m).
+    lever: f64,
     cone: FrictionCone,
     planar: Option<PlanarPath>,
+}
+
+/// The largest torque per unit force of a column of `G` (m), 1 when no column has both.
+fn lever_of(map: &GraspMap) -> f64 {
+    let g = &map.matrix;
+    let mut lever = 0.0f64;
+    for j in 0..g.ncols() {
+        let c = g.column(j);
+        let force = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+        let torque = (c[3] * c[3] + c[4] * c[4] + c[5] * c[5]).sqrt();
+        if force > 0.0 {
+            lever = lever.max(torque / force);
+        }
+    }
+    if lever.is_finite() && lever > 0.0 {
+        lever
+    } else {
+        1.0
+    }
 }
 
 impl ForceProblem {
     /// Prepares the problem (the SVD of `G` and the fast path when it applies).
     pub fn new(map: GraspMap, cone: FrictionCone) -> Self {
+        let lever = lever_of(&map);
+        let mut scaled = map.clone();
+        for r in 3..6 {
+            for j in 0..scaled.matrix.ncols() {
+                scaled.matrix[(r, j)] /= lever;
+            }
+        }
         let planar = if cone.kind == ConeKind::Pyramid {
-            PlanarPath::build(&map, &cone)
+            PlanarPath::build(&scaled, &cone)
         } else {
             None
         };
-        Self { map, cone, planar }
+        Self {
+            map,
+            scaled,
+            lever,
+            cone,
+            planar,
+        }
+    }
+
+    /// `w` with its torque divided by the lever, for the scaled problem.
+    fn scaled_wrench(&self, w: &Wrench) -> Wrench {
+        let mut s = *w;
+        for r in 3..6 {
+            s[r] /= self.lever;
+        }
+        s
     }
 
     /// The grasp map.
@@ -102,6 +153,7 @@ impl ForceProblem {
 
     /// As [`ForceProblem::solve`] with an explicit solver.
     pub fn solve_with(&self, w: &Wrench, solver: Solver) -> Option<ForceSolution> {
+        let w = &self.scaled_wrench(w);
         match (&self.planar, solver) {
             (Some(p), Solver::Auto) => p.solve(w).map(|(f, _)| {
                 let norm = f.norm();
@@ -109,7 +161,7 @@ impl ForceProblem {
             }),
             _ => {
                 let wa: [f64; 6] = [w[0], w[1], w[2], w[3], w[4], w[5]];
-                conic::min_norm_forces(&self.map, &self.cone, &wa).map(|x| {
+                conic::min_norm_forces(&self.scaled, &self.cone, &wa).map(|x| {
                     let forces = DVector::from_vec(x);
                     let norm = forces.norm();
                     ForceSolution { forces, norm }
@@ -121,7 +173,7 @@ impl ForceProblem {
     /// Just `||f̂||` (N), `None` when infeasible: the hot path of the Monte Carlo metrics.
     pub fn min_norm(&self, w: &Wrench) -> Option<f64> {
         match &self.planar {
-            Some(p) => p.min_norm(w),
+            Some(p) => p.min_norm(&self.scaled_wrench(w)),
             None => self.solve_with(w, Solver::Conic).map(|s| s.norm),
         }
     }
