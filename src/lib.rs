@@ -7,6 +7,8 @@
 //! [`server`] assembles them. The mechanics, grasp-quality metrics and planner are in
 //! [`graspd_core`], which depends on none of this.
 
+#[doc(hidden)]
+pub mod fuzzing;
 pub mod grpc;
 pub mod middleware;
 pub mod rest;

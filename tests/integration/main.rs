@@ -13,6 +13,7 @@ mod cli;
 mod container;
 mod crash;
 mod deploy;
+mod fuzz_corpus;
 mod grpc;
 mod limits;
 mod loadgen;
