@@ -85,6 +85,10 @@ pub struct MetricArgs {
     /// Gripper force limit (N) deciding whether gravity resistance holds.
     #[arg(long, default_value_t = 40.0)]
     pub grip_force_limit: f64,
+    /// Factor of the torque rows (1/m) in ferrari_canny_l1's and wrench_volume's wrenches
+    /// (1: N and N·m as they are, Dex-Net's default).
+    #[arg(long, default_value_t = 1.0)]
+    pub torque_scaling: f64,
 }
 
 impl MetricArgs {
@@ -107,6 +111,7 @@ impl MetricArgs {
             rfc_mode: self.rfc_mode,
             seed: self.seed,
             grip_force_limit: Some(self.grip_force_limit),
+            torque_scaling: self.torque_scaling,
             ..ScoreSettings::default()
         }
     }

@@ -192,6 +192,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
                 num(r.gravity_resistance),
                 num(r.ferrari_canny),
                 num(r.ferrari_canny_exact),
+                num(r.ferrari_canny_l1),
                 num(r.robust_force_closure.as_ref().map(|x| x.p)),
                 num(r.lift_probability.as_ref().map(|x| x.p)),
                 r.robust_force_closure
@@ -220,6 +221,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
                 "gravity (N)",
                 "ferrari-canny",
                 "fc exact",
+                "fc l1 (N)",
                 "robust fc",
                 "95% ci",
                 "lift",

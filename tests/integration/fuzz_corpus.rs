@@ -29,7 +29,11 @@ fn the_fuzz_corpus_and_past_crashes_run_clean() {
         ("json_body", graspd::fuzzing::json_body as fn(&[u8]), 7),
     ] {
         let files = inputs(target);
-        assert!(files.len() >= at_least, "{target}: only {} inputs", files.len());
+        assert!(
+            files.len() >= at_least,
+            "{target}: only {} inputs",
+            files.len()
+        );
         for f in files {
             let data = std::fs::read(&f).unwrap();
             // A panic here names the input: `cargo fuzz run --fuzz-dir fuzz TARGET FILE`

@@ -1097,6 +1097,8 @@ async fn openapi_document_describes_the_api() {
         "ExactFerrariCanny",
         &item["score"]["ferrari_canny_exact_detail"],
     );
+    conforms(&doc, "L1Epsilon", &item["score"]["ferrari_canny_l1_detail"]);
+    conforms(&doc, "WrenchVolume", &item["score"]["wrench_volume_detail"]);
     conforms(
         &doc,
         "RobustForceClosure",

@@ -11,10 +11,10 @@ use crate::mechanics::grasp_map::GraspMap;
 use crate::mesh::Mesh;
 use crate::metrics::montecarlo::NEVER;
 use crate::metrics::{
-    ferrari_canny_exact, ferrari_canny_sampled_until, force_closure, gravity_resistance,
-    lift_probability_until, line_test, robust_force_closure_until, ClosureFailure,
-    ExactFerrariCanny, GravityResistance, LiftParams, LiftProbability, RobustForceClosure,
-    RobustMode, RobustParams,
+    ferrari_canny_exact, ferrari_canny_l1, ferrari_canny_sampled_until, force_closure,
+    gravity_resistance, lift_probability_until, line_test, robust_force_closure_until,
+    wrench_volume, ClosureFailure, ExactFerrariCanny, GravityResistance, L1Epsilon, LiftParams,
+    LiftProbability, RobustForceClosure, RobustMode, RobustParams, WrenchVolume,
 };
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -37,8 +37,16 @@ pub enum Metric {
     /// with the object's size `L` as about `L` while torques dominate (a small part) and
     /// levels off once the forces do.
     FerrariCanny,
-    /// Exact Ferrari-Canny, certified branch and bound (1/N; higher is better).
+    /// Exact Ferrari-Canny: the L2 form's certified value by polytope refinement of the
+    /// wrench set (1/N; higher is better; [`crate::metrics::ferrari_canny_exact`]).
     FerrariCannyExact,
+    /// Ferrari-Canny's L1 epsilon, GraspIt!'s and Dex-Net's "epsilon quality": the largest
+    /// ball about the origin in the convex hull of the primitive contact wrenches (N, torques
+    /// times `torque_scaling`; higher is better; [`crate::metrics::ferrari_canny_l1`]).
+    FerrariCannyL1,
+    /// The 6-D volume of the same hull (N⁶, torques times `torque_scaling`; higher is better;
+    /// [`crate::metrics::wrench_volume`]; tens of milliseconds per grasp).
+    WrenchVolume,
     /// Robust force closure probability (higher is better).
     RobustForceClosure,
     /// Probability that the gripper lifts the object: its pads close, settle and hold against
@@ -48,18 +56,20 @@ pub enum Metric {
 
 impl Metric {
     /// Every metric.
-    pub const ALL: [Metric; 6] = [
+    pub const ALL: [Metric; 8] = [
         Metric::ForceClosure,
         Metric::GravityResistance,
         Metric::FerrariCanny,
         Metric::FerrariCannyExact,
+        Metric::FerrariCannyL1,
+        Metric::WrenchVolume,
         Metric::RobustForceClosure,
         Metric::LiftProbability,
     ];
 
-    /// The metrics computed when a request names none: every metric but exact Ferrari-Canny,
-    /// which is computed only when asked for by name (its certified branch and bound can take
-    /// seconds per grasp and end uncertified on symmetric grasps; BENCHMARKS.md).
+    /// The metrics computed when a request names none: every metric but exact Ferrari-Canny
+    /// (about 1 ms per grasp, just over its 1 ms target), the L1 epsilon and the wrench volume
+    /// (tens of ms), which are computed only when asked for by name (BENCHMARKS.md).
     pub const DEFAULT: [Metric; 5] = [
         Metric::ForceClosure,
         Metric::GravityResistance,
@@ -75,6 +85,8 @@ impl Metric {
             Self::GravityResistance => "gravity_resistance",
             Self::FerrariCanny => "ferrari_canny",
             Self::FerrariCannyExact => "ferrari_canny_exact",
+            Self::FerrariCannyL1 => "ferrari_canny_l1",
+            Self::WrenchVolume => "wrench_volume",
             Self::RobustForceClosure => "robust_force_closure",
             Self::LiftProbability => "lift_probability",
         }
@@ -158,6 +170,10 @@ pub struct ScoreSettings {
     pub seed: u64,
     /// Relative tolerance of exact Ferrari-Canny.
     pub exact_tolerance: f64,
+    /// Factor of the torque rows (1/m) in the L1 metrics' wrenches (`ferrari_canny_l1`,
+    /// `wrench_volume`): 1 reads N and N·m as they are (Dex-Net's default); `1 / r` with
+    /// `r` the object's size makes them size-independent.
+    pub torque_scaling: f64,
     /// Gripper force limit (N) for `gravity.holds`.
     pub grip_force_limit: Option<f64>,
     /// Opening (m) for tip-pose grasps without one.
@@ -232,6 +248,7 @@ impl Default for ScoreSettings {
             rfc_mode: RobustMode::Contacts,
             seed: 0,
             exact_tolerance: 1e-3,
+            torque_scaling: 1.0,
             grip_force_limit: Some(40.0),
             default_opening: 0.075,
             gripper: None,
@@ -243,9 +260,16 @@ impl Default for ScoreSettings {
     }
 }
 
-/// Force problems the exact Ferrari-Canny search may solve per grasp (about 0.5 s); past it
-/// the result carries its bounds with `certified: false`.
-pub const EXACT_FC_BUDGET: usize = 50_000;
+/// Support queries the exact Ferrari-Canny refinement may make per grasp (the reference
+/// grasps certify in 38-64; each query adds a vertex to the polytope, so this also bounds
+/// its memory); past it the result carries its bounds with `certified: false`.
+pub const EXACT_FC_BUDGET: usize = 1_000;
+
+/// The most primitive wrenches (two contacts times each cone's generators) whose whole hull
+/// `wrench_volume` builds: a 6-D hull of n points on cone edges has about n² facets (the
+/// report's 256 give ~120,000, ~15 MB), so the count is bounded (num_facets <= 128 for soft
+/// fingers).
+pub const MAX_VOLUME_PRIMITIVES: usize = 512;
 
 /// Hard caps on request sizes.
 pub const MAX_SAMPLES: usize = 1_000_000;
@@ -355,6 +379,23 @@ impl ScoreSettings {
         pos("g", self.g)?;
         pos("default_opening", self.default_opening)?;
         pos("exact_tolerance", self.exact_tolerance)?;
+        pos("torque_scaling", self.torque_scaling)?;
+        if self.metrics.contains(&Metric::WrenchVolume) {
+            let per_contact = self.friction_cone().generators().len();
+            if 2 * per_contact > MAX_VOLUME_PRIMITIVES {
+                return Err(invalid(
+                    "num_facets",
+                    format!(
+                        "wrench_volume builds the whole hull of the primitive wrenches: at most \
+                         {MAX_VOLUME_PRIMITIVES} of them (num_facets {} gives {}; at most {} with this \
+                         contact model)",
+                        self.num_facets,
+                        2 * per_contact,
+                        self.num_facets * MAX_VOLUME_PRIMITIVES / (2 * per_contact)
+                    ),
+                ));
+            }
+        }
         if !(self.sigma.is_finite() && self.sigma >= 0.0) {
             return Err(invalid(
                 "sigma",
@@ -515,6 +556,18 @@ pub struct GraspScore {
     /// Exact Ferrari-Canny details (bounds, worst wrench).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ferrari_canny_exact_detail: Option<ExactFerrariCanny>,
+    /// Ferrari-Canny's L1 epsilon (N, torques times `torque_scaling`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ferrari_canny_l1: Option<f64>,
+    /// L1 epsilon details (closure, worst wrench).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ferrari_canny_l1_detail: Option<L1Epsilon>,
+    /// The L1 wrench space's 6-D volume (N⁶, torques times `torque_scaling`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wrench_volume: Option<f64>,
+    /// Wrench volume details (hull size).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wrench_volume_detail: Option<WrenchVolume>,
     /// Robust force closure.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub robust_force_closure: Option<RobustForceClosure>,
@@ -549,6 +602,13 @@ impl GraspScore {
             &mut self.ferrari_canny_exact_detail,
             other.ferrari_canny_exact_detail,
         );
+        fill(&mut self.ferrari_canny_l1, other.ferrari_canny_l1);
+        fill(
+            &mut self.ferrari_canny_l1_detail,
+            other.ferrari_canny_l1_detail,
+        );
+        fill(&mut self.wrench_volume, other.wrench_volume);
+        fill(&mut self.wrench_volume_detail, other.wrench_volume_detail);
         fill(&mut self.robust_force_closure, other.robust_force_closure);
         fill(&mut self.lift_probability, other.lift_probability);
         fill(&mut self.collision, other.collision);
@@ -700,6 +760,10 @@ pub fn score_grasp_until(
         ferrari_canny: None,
         ferrari_canny_exact: None,
         ferrari_canny_exact_detail: None,
+        ferrari_canny_l1: None,
+        ferrari_canny_l1_detail: None,
+        wrench_volume: None,
+        wrench_volume_detail: None,
         robust_force_closure: None,
         lift_probability: None,
         collision: None,
@@ -762,6 +826,16 @@ pub fn score_grasp_until(
                 let e = ferrari_canny_exact(&problem, s.exact_tolerance, EXACT_FC_BUDGET);
                 out.ferrari_canny_exact = Some(e.value);
                 out.ferrari_canny_exact_detail = Some(e);
+            }
+            Metric::FerrariCannyL1 => {
+                let e = ferrari_canny_l1(problem.map(), &cone, s.torque_scaling);
+                out.ferrari_canny_l1 = Some(e.value);
+                out.ferrari_canny_l1_detail = Some(e);
+            }
+            Metric::WrenchVolume => {
+                let v = wrench_volume(problem.map(), &cone, s.torque_scaling);
+                out.wrench_volume = Some(v.value);
+                out.wrench_volume_detail = Some(v);
             }
             Metric::RobustForceClosure => {
                 out.robust_force_closure = Some(robust_force_closure_until(

@@ -69,6 +69,8 @@ pub fn metric(v: i32, field: &str) -> Result<Option<Metric>, ServiceError> {
         P::GravityResistance => Some(Metric::GravityResistance),
         P::FerrariCanny => Some(Metric::FerrariCanny),
         P::FerrariCannyExact => Some(Metric::FerrariCannyExact),
+        P::FerrariCannyL1 => Some(Metric::FerrariCannyL1),
+        P::WrenchVolume => Some(Metric::WrenchVolume),
         P::RobustForceClosure => Some(Metric::RobustForceClosure),
         P::LiftProbability => Some(Metric::LiftProbability),
     })
@@ -163,6 +165,7 @@ pub fn score_settings(
         s.seed = seed;
     }
     set(&mut s.exact_tolerance, p.exact_tolerance);
+    set(&mut s.torque_scaling, p.torque_scaling);
     if p.no_grip_force_limit {
         s.grip_force_limit = None;
     } else if let Some(l) = p.grip_force_limit {

@@ -215,6 +215,22 @@ pub fn grasp_score(s: GraspScore) -> proto::GraspScore {
         ferrari_canny_exact_detail: s.ferrari_canny_exact_detail.map(exact),
         robust_force_closure: s.robust_force_closure.map(robust),
         lift_probability: s.lift_probability.map(lift),
+        ferrari_canny_l1: s.ferrari_canny_l1,
+        ferrari_canny_l1_detail: s.ferrari_canny_l1_detail.map(|e| proto::L1Epsilon {
+            value: e.value,
+            in_closure: e.in_closure,
+            worst_wrench: e.worst_wrench.to_vec(),
+            evaluations: e.evaluations as u64,
+            torque_scaling: e.torque_scaling,
+        }),
+        wrench_volume: s.wrench_volume,
+        wrench_volume_detail: s.wrench_volume_detail.map(|v| proto::WrenchVolume {
+            value: v.value,
+            primitives: v.primitives as u64,
+            vertices: v.vertices as u64,
+            facets: v.facets as u64,
+            torque_scaling: v.torque_scaling,
+        }),
         collision: s.collision.map(|c| proto::PoseCheck {
             collides: c.collides,
             collision: c.collision.map(collision),
@@ -267,6 +283,8 @@ fn metric(m: graspd_core::score::Metric) -> proto::Metric {
         M::GravityResistance => proto::Metric::GravityResistance,
         M::FerrariCanny => proto::Metric::FerrariCanny,
         M::FerrariCannyExact => proto::Metric::FerrariCannyExact,
+        M::FerrariCannyL1 => proto::Metric::FerrariCannyL1,
+        M::WrenchVolume => proto::Metric::WrenchVolume,
         M::RobustForceClosure => proto::Metric::RobustForceClosure,
         M::LiftProbability => proto::Metric::LiftProbability,
     }

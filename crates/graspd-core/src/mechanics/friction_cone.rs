@@ -176,6 +176,127 @@ impl FrictionCone {
     }
 }
 
+impl FrictionCone {
+    /// The Euclidean projection `Π_FC(v)` of a local contact force `v` (length
+    /// `model.dof()`) onto this contact's cone — the pyramid (`num_facets` edges) or the exact
+    /// cone, as `kind` says — written to `out`.
+    ///
+    /// The cone is the set of `t (p, 1, s)` with `t >= 0`, `p` in the tangential section `S`
+    /// (the regular `num_facets`-gon of circumradius `mu`, or the disk of radius `mu`) and
+    /// `|s| <= gamma`. For a fixed normal force `t` the nearest point projects the tangential
+    /// part onto `t S` and clamps the torsion to `±gamma t`, so
+    /// `φ(t) = d²(v_xy, t S) + (v_z - t)² + d²(v_tau, [-gamma t, gamma t])` is convex, C¹ and
+    /// piecewise quadratic in `t`; its minimiser is `t = 0` or the minimiser of one piece
+    /// (the tangential term measured to the interior, an edge or a vertex of `t S`; the
+    /// torsion clamped or not). Each candidate is evaluated exactly and the least kept. Used
+    /// by the support function of the wrench set (`h(u) = ||Π_FC(Gᵀu)||`) in exact
+    /// Ferrari-Canny.
+    pub fn project(&self, v: &[f64], out: &mut [f64]) {
+        if self.model == ContactModel::Frictionless {
+            out[0] = v[0].max(0.0);
+            return;
+        }
+        let (a, b) = ([v[0], v[1]], v[2]);
+        let c = if self.model == ContactModel::SoftFinger {
+            v[3]
+        } else {
+            0.0
+        };
+        let soft = self.model == ContactModel::SoftFinger;
+        let an = (a[0] * a[0] + a[1] * a[1]).sqrt();
+        // The tangential pieces, each `A t² - 2 B t + C` (its minimiser `B / A`), as
+        // (A, B): interior (0, 0), the edge or circle, and the two vertices of a pyramid.
+        let mut pieces: [(f64, f64); 4] = [(0.0, 0.0); 4];
+        let n_pieces;
+        let m = self.num_facets as f64;
+        let sector = if self.kind == ConeKind::Pyramid {
+            let step = 2.0 * std::f64::consts::PI / m;
+            let theta = a[1].atan2(a[0]).rem_euclid(2.0 * std::f64::consts::PI);
+            let j = (theta / step).floor().min(m - 1.0);
+            let (t0, t1) = (j * step, (j + 1.0) * step);
+            let mid = 0.5 * (t0 + t1);
+            let rho = self.mu * (0.5 * step).cos();
+            // Edge: (n·a - rho t)².
+            pieces[1] = (rho * rho, rho * (a[0] * mid.cos() + a[1] * mid.sin()));
+            for (k, tk) in [t0, t1].into_iter().enumerate() {
+                let vk = [self.mu * tk.cos(), self.mu * tk.sin()];
+                pieces[2 + k] = (self.mu * self.mu, a[0] * vk[0] + a[1] * vk[1]);
+            }
+            n_pieces = 4;
+            Some((t0, t1))
+        } else {
+            pieces[1] = (self.mu * self.mu, self.mu * an);
+            n_pieces = 2;
+            None
+        };
+        // The exact cost of normal force `t`, and the tangential point it gives.
+        let tangential = |t: f64| -> [f64; 2] {
+            match sector {
+                None => {
+                    let r = self.mu * t;
+                    if an <= r || an == 0.0 {
+                        a
+                    } else {
+                        [a[0] * r / an, a[1] * r / an]
+                    }
+                }
+                Some((t0, t1)) => {
+                    let p0 = [self.mu * t * t0.cos(), self.mu * t * t0.sin()];
+                    let p1 = [self.mu * t * t1.cos(), self.mu * t * t1.sin()];
+                    let e = [p1[0] - p0[0], p1[1] - p0[1]];
+                    // Inside the edge's line (on the origin's side): a itself.
+                    let nrm = [e[1], -e[0]];
+                    let side = nrm[0] * (a[0] - p0[0]) + nrm[1] * (a[1] - p0[1]);
+                    let out_dir = nrm[0] * (-p0[0]) + nrm[1] * (-p0[1]);
+                    if t == 0.0 {
+                        return [0.0, 0.0];
+                    }
+                    if side * out_dir >= 0.0 {
+                        return a;
+                    }
+                    let ee = e[0] * e[0] + e[1] * e[1];
+                    let s = (((a[0] - p0[0]) * e[0] + (a[1] - p0[1]) * e[1]) / ee).clamp(0.0, 1.0);
+                    [p0[0] + s * e[0], p0[1] + s * e[1]]
+                }
+            }
+        };
+        let cost = |t: f64| -> f64 {
+            let p = tangential(t);
+            let tau = c.clamp(-self.gamma * t, self.gamma * t);
+            (a[0] - p[0]).powi(2) + (a[1] - p[1]).powi(2) + (b - t).powi(2) + (c - tau).powi(2)
+        };
+        let mut best = (0.0, cost(0.0));
+        for &(ta, tb) in &pieces[..n_pieces] {
+            for torsion in [false, true] {
+                if torsion && !soft {
+                    continue;
+                }
+                // (b - t)² + piece + torsion piece (|c| - gamma t)² when clamped.
+                let (mut qa, mut qb) = (1.0 + ta, b + tb);
+                if torsion {
+                    qa += self.gamma * self.gamma;
+                    qb += self.gamma * c.abs();
+                }
+                let t = (qb / qa).max(0.0);
+                if t.is_finite() {
+                    let f = cost(t);
+                    if f < best.1 {
+                        best = (t, f);
+                    }
+                }
+            }
+        }
+        let t = best.0;
+        let p = tangential(t);
+        out[0] = p[0];
+        out[1] = p[1];
+        out[2] = t;
+        if soft {
+            out[3] = c.clamp(-self.gamma * t, self.gamma * t);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -216,5 +337,81 @@ mod tests {
         .validate()
         .is_err());
         assert!(d.validate().is_ok());
+    }
+
+    /// The projection against its definition: the result is in the cone, and no point of
+    /// the cone sampled on a fine grid of generators is nearer (brute force).
+    #[test]
+    fn projection_is_the_nearest_point_of_the_cone() {
+        use crate::mechanics::contact::ContactModel as M;
+        let mut seed = 7u64;
+        let mut rnd = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for (kind, model, facets) in [
+            (ConeKind::Pyramid, M::SoftFinger, 8),
+            (ConeKind::Pyramid, M::SoftFinger, 64),
+            (ConeKind::Exact, M::SoftFinger, 8),
+            (ConeKind::Pyramid, M::PointWithFriction, 5),
+            (ConeKind::Exact, M::PointWithFriction, 5),
+        ] {
+            let cone = FrictionCone {
+                mu: 0.6,
+                gamma: 0.3,
+                num_facets: facets,
+                kind,
+                model,
+            };
+            let dof = model.dof();
+            for _ in 0..300 {
+                let v: Vec<f64> = (0..dof).map(|_| 2.0 * rnd()).collect();
+                let mut p = vec![0.0; dof];
+                cone.project(&v, &mut p);
+                let d2 = |q: &[f64]| v.iter().zip(q).map(|(x, y)| (x - y).powi(2)).sum::<f64>();
+                let dp = d2(&p);
+                // In the cone.
+                if kind == ConeKind::Exact {
+                    assert!(cone.contains_exact(&p, 1e-12), "{p:?}");
+                } else {
+                    for r in cone.pyramid_halfspaces() {
+                        let s: f64 = r.iter().zip(&p).map(|(x, y)| x * y).sum();
+                        assert!(s >= -1e-12, "{p:?} violates {r:?}");
+                    }
+                }
+                // Moreau: v - p is orthogonal to p.
+                let dot: f64 = v.iter().zip(&p).map(|(x, y)| (x - y) * y).sum();
+                assert!(dot.abs() < 1e-9, "{dot}");
+                // No sampled cone point is nearer.
+                for _ in 0..400 {
+                    let t = 2.0 * (rnd() + 1.0);
+                    let ang = std::f64::consts::PI * rnd();
+                    let r = (rnd() + 1.0) / 2.0;
+                    let mut q = vec![0.0; dof];
+                    let (x, y) = if kind == ConeKind::Exact {
+                        (cone.mu * r * ang.cos(), cone.mu * r * ang.sin())
+                    } else {
+                        // A point of the polygon: a convex mix of two adjacent vertices, shrunk.
+                        let step = 2.0 * std::f64::consts::PI / facets as f64;
+                        let j = ((ang.rem_euclid(2.0 * std::f64::consts::PI)) / step).floor();
+                        let s = (rnd() + 1.0) / 2.0;
+                        let (c0, c1) = (j * step, (j + 1.0) * step);
+                        (
+                            r * cone.mu * ((1.0 - s) * c0.cos() + s * c1.cos()),
+                            r * cone.mu * ((1.0 - s) * c0.sin() + s * c1.sin()),
+                        )
+                    };
+                    q[0] = t * x;
+                    q[1] = t * y;
+                    q[2] = t;
+                    if dof == 4 {
+                        q[3] = t * cone.gamma * rnd();
+                    }
+                    assert!(d2(&q) >= dp - 1e-12, "{q:?} nearer to {v:?} than {p:?}");
+                }
+            }
+        }
     }
 }

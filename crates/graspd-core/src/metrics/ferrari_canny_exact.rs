@@ -4,27 +4,41 @@
 //! `K = G(FC ∩ {||f|| <= 1})` (Ferrari & Canny 1992, L2 form). Units 1/N; higher is better;
 //! 0 when not in force closure.
 //!
-//! Computed to a certified optimum by branch and bound over the unit sphere `S⁵` of wrench
-//! directions: `h` is convex and positively homogeneous (the gauge of `K`), so over the cone
-//! of a spherical simplex with unit vertices `u_j`, `max h <= max_j h(u_j) / min_j (u_j · ĉ)`
-//! (`ĉ` the normalised vertex sum: every point of `conv{u_j}` is at least that far from the
-//! origin, and a convex function peaks at a vertex of a simplex). The 64 orthant simplices
-//! are split at their longest edge until the best upper bound is within `rel_tol` of the best
-//! value found; both bounds are returned. If `h` is infinite in any direction the grasp is not
-//! in force closure and `Q = 0`.
+//! [`ferrari_canny_exact`] refines a polytope inside `K`, as the expanding polytope algorithm
+//! does for penetration depth (van den Bergen 2001). `K`'s support function is
+//! `σ(u) = max_{x ∈ K} u · x = ||Π_FC(Gᵀu)||` (Moreau's decomposition: the force of unit norm
+//! in the cone that does most along `Gᵀu` is the cone's projection of it, normalised; see
+//! [`FrictionCone::project`](crate::mechanics::friction_cone::FrictionCone::project)), and the
+//! largest ball about the origin inside `K` has radius `Q = min_{||u|| = 1} σ(u)`. The
+//! polytope's vertices are support points, so it lies inside `K` and its nearest facet
+//! distance is a lower bound on `Q`; `σ` of any unit direction is an upper bound. Each step
+//! queries `σ` in the normal of the nearest facet and adds the support point; the search stops
+//! when the bounds agree within `rel_tol`. A facet the support point does not pass is on `K`'s
+//! boundary, so the bounds meet there. `σ(u) = 0` in some direction means the origin is on
+//! `K`'s boundary or outside it: not in force closure, `Q = 0`.
+//!
+//! [`ferrari_canny_exact_bnb`] is the former method, kept as an independent check (tests and
+//! benchmarks): branch and bound over the unit sphere `S⁵` of wrench directions with `h`
+//! computed by `contact_forces_exist`: `h` is convex and positively homogeneous (the gauge of
+//! `K`), so over the cone of a spherical simplex with unit vertices `u_j`,
+//! `max h <= max_j h(u_j) / min_j (u_j · ĉ)` (`ĉ` the normalised vertex sum); the 64 orthant
+//! simplices are split at their longest edge until the best upper bound is within `rel_tol`
+//! of the best value found.
 
+use super::hull6::{inradius, Outcome, P6};
 use crate::mechanics::forces::ForceProblem;
+use crate::mechanics::friction_cone::FrictionCone;
 use crate::mechanics::wrench::Wrench;
 use serde::Serialize;
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
 
-/// Result of [`ferrari_canny_exact`].
+/// Result of [`ferrari_canny_exact`] (and of [`ferrari_canny_exact_bnb`]).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub struct ExactFerrariCanny {
-    /// `Q` at the worst direction found (1/N): an upper bound on the true value, within
-    /// `rel_tol` of it when `certified`.
+    /// `Q` at the worst direction found, `1 / h(worst_wrench)` (1/N): an upper bound on
+    /// the true value, within `rel_tol` of it when `certified`.
     pub value: f64,
     /// A certified lower bound on `Q` (1/N).
     pub lower_bound: f64,
@@ -32,7 +46,8 @@ pub struct ExactFerrariCanny {
     pub worst_wrench: [f64; 6],
     /// Whether the bounds met `rel_tol` within the evaluation budget.
     pub certified: bool,
-    /// Force problems solved.
+    /// Support-function queries ([`ferrari_canny_exact`]) or force problems solved
+    /// ([`ferrari_canny_exact_bnb`]).
     pub evaluations: usize,
 }
 
@@ -115,8 +130,9 @@ fn not_closed(u: Wrench, evaluations: usize) -> ExactFerrariCanny {
 }
 
 /// Exact Ferrari-Canny by branch and bound (see the module docs), stopping when the bounds
-/// agree within `rel_tol` or after `max_evaluations` force problems.
-pub fn ferrari_canny_exact(
+/// agree within `rel_tol` or after `max_evaluations` force problems. Slower than
+/// [`ferrari_canny_exact`] by orders of magnitude; the same value within the tolerances.
+pub fn ferrari_canny_exact_bnb(
     problem: &ForceProblem,
     rel_tol: f64,
     max_evaluations: usize,
@@ -193,5 +209,131 @@ pub fn ferrari_canny_exact(
         worst_wrench: [w[0], w[1], w[2], w[3], w[4], w[5]],
         certified,
         evaluations: s.dirs.len(),
+    }
+}
+
+/// The wrench set `K = G(FC ∩ {||f|| <= 1})` of one grasp, through its support function.
+struct WrenchSet<'a> {
+    /// Columns of `G` (unscaled: N and N·m per unit contact force).
+    columns: Vec<P6>,
+    cone: &'a FrictionCone,
+    dof: usize,
+    /// Scratch: `Gᵀu` and its projection.
+    v: Vec<f64>,
+    pi: Vec<f64>,
+    /// The largest column norm (the scale of `K`).
+    size: f64,
+}
+
+impl<'a> WrenchSet<'a> {
+    fn new(problem: &'a ForceProblem) -> Self {
+        let g = &problem.map().matrix;
+        let columns: Vec<P6> = (0..g.ncols())
+            .map(|j| std::array::from_fn(|r| g[(r, j)]))
+            .collect();
+        let size = columns
+            .iter()
+            .map(|c| c.iter().map(|x| x * x).sum::<f64>().sqrt())
+            .fold(0.0, f64::max);
+        Self {
+            dof: problem.map().model.dof(),
+            v: vec![0.0; columns.len()],
+            pi: vec![0.0; columns.len()],
+            columns,
+            cone: problem.cone(),
+            size,
+        }
+    }
+
+    /// `σ(u)` and the support point `G Π_FC(Gᵀu) / ||Π_FC(Gᵀu)||` (the origin when `σ = 0`).
+    fn support(&mut self, u: &P6) -> (f64, P6) {
+        for (vj, c) in self.v.iter_mut().zip(&self.columns) {
+            *vj = c.iter().zip(u).map(|(a, b)| a * b).sum();
+        }
+        for (v, pi) in self.v.chunks(self.dof).zip(self.pi.chunks_mut(self.dof)) {
+            self.cone.project(v, pi);
+        }
+        let h = self.pi.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let mut x = [0.0; 6];
+        if h > 0.0 {
+            for (c, p) in self.columns.iter().zip(&self.pi) {
+                let s = p / h;
+                for r in 0..6 {
+                    x[r] += s * c[r];
+                }
+            }
+        }
+        (h, x)
+    }
+}
+
+/// Exact Ferrari-Canny by polytope refinement (see the module docs), stopping when the
+/// bounds agree within `rel_tol` or after `max_evaluations` support queries.
+///
+/// ```
+/// use graspd_core::mechanics::contact::{Contact, ContactModel};
+/// use graspd_core::mechanics::forces::ForceProblem;
+/// use graspd_core::mechanics::friction_cone::FrictionCone;
+/// use graspd_core::mechanics::grasp_map::GraspMap;
+/// use graspd_core::metrics::ferrari_canny_exact;
+/// use nalgebra::{Point3, Vector3};
+///
+/// // Two soft fingers pinching a 2 cm wide object along x.
+/// let contacts = [
+///     Contact::new(Point3::new(-0.01, 0.0, 0.0), -Vector3::x()),
+///     Contact::new(Point3::new(0.01, 0.0, 0.0), Vector3::x()),
+/// ];
+/// let map = GraspMap::new(&contacts, ContactModel::SoftFinger, Point3::origin());
+/// let q = ferrari_canny_exact(&ForceProblem::new(map, FrictionCone::default()), 1e-3, 10_000);
+/// assert!(q.certified && q.value > 0.0);
+/// assert!(q.value <= q.lower_bound * (1.0 + 1e-3));
+/// ```
+pub fn ferrari_canny_exact(
+    problem: &ForceProblem,
+    rel_tol: f64,
+    max_evaluations: usize,
+) -> ExactFerrariCanny {
+    let mut set = WrenchSet::new(problem);
+    let zero = 1e-12 * set.size;
+    let r = inradius(|u| set.support(u), zero, rel_tol, max_evaluations);
+    match r.outcome {
+        Outcome::Open => not_closed(Wrench::from_column_slice(&r.direction), r.evaluations),
+        Outcome::Certified => certified(
+            radial(problem, (r.upper, r.direction)),
+            r.lower,
+            r.evaluations,
+        ),
+        Outcome::Budget => uncertified(
+            radial(problem, (r.upper, r.direction)),
+            r.lower,
+            r.evaluations,
+        ),
+    }
+}
+
+/// The value at the best direction `u` found: `1 / h(u)`, the distance from the origin to
+/// `K`'s boundary along `u` (one `contact_forces_exist`), which lies between the true `Q` and
+/// `σ(u)`; `σ(u)` where the force problem does not answer.
+fn radial(problem: &ForceProblem, upper: (f64, P6)) -> (f64, P6) {
+    match problem.min_norm(&Wrench::from_column_slice(&upper.1)) {
+        Some(h) if h > 0.0 && 1.0 / h < upper.0 => (1.0 / h, upper.1),
+        _ => upper,
+    }
+}
+
+fn certified(upper: (f64, P6), lower: f64, evaluations: usize) -> ExactFerrariCanny {
+    ExactFerrariCanny {
+        value: upper.0,
+        lower_bound: lower,
+        worst_wrench: upper.1,
+        certified: true,
+        evaluations,
+    }
+}
+
+fn uncertified(upper: (f64, P6), lower: f64, evaluations: usize) -> ExactFerrariCanny {
+    ExactFerrariCanny {
+        certified: false,
+        ..certified(upper, lower.max(0.0), evaluations)
     }
 }

@@ -52,6 +52,8 @@ pub fn oriented_score(score: &crate::score::GraspScore, metric: Metric) -> f64 {
         Metric::GravityResistance => -score.gravity_resistance.unwrap_or(f64::INFINITY),
         Metric::FerrariCanny => score.ferrari_canny.filter(|v| v.is_finite()).unwrap_or(0.0),
         Metric::FerrariCannyExact => score.ferrari_canny_exact.unwrap_or(0.0),
+        Metric::FerrariCannyL1 => score.ferrari_canny_l1.unwrap_or(0.0),
+        Metric::WrenchVolume => score.wrench_volume.unwrap_or(0.0),
         Metric::RobustForceClosure => score
             .robust_force_closure
             .as_ref()

@@ -44,7 +44,7 @@ proptest! {
         let m = motion(r, t);
         let mesh2 = mesh.transformed(&m);
         let g2 = g.transformed(&m);
-        let s1 = settings(vec![Metric::ForceClosure, Metric::GravityResistance, Metric::FerrariCannyExact]);
+        let s1 = settings(vec![Metric::ForceClosure, Metric::GravityResistance, Metric::FerrariCannyExact, Metric::FerrariCannyL1, Metric::WrenchVolume]);
         let mut s2 = s1.clone();
         s2.gravity_direction = (m.rotation * Vector3::from(s1.gravity_direction)).into();
         let a = score_grasp(&mesh, &g, 0, &s1);
@@ -67,6 +67,12 @@ proptest! {
         // Both bracket the same true value.
         prop_assert!(ea.lower_bound <= eb.value * (1.0 + pyramid_tol) && eb.lower_bound <= ea.value * (1.0 + pyramid_tol),
             "exact FC {:?} vs {:?}", (ea.lower_bound, ea.value), (eb.lower_bound, eb.value));
+        // The L1 wrench space turns with the object (an orthogonal map of the wrenches about
+        // the centre of mass): its epsilon and volume do not change.
+        let (la, lb) = (a.ferrari_canny_l1.unwrap(), b.ferrari_canny_l1.unwrap());
+        prop_assert!(rel(la, lb) <= pyramid_tol, "L1 epsilon {} vs {}", la, lb);
+        let (va, vb) = (a.wrench_volume.unwrap(), b.wrench_volume.unwrap());
+        prop_assert!(rel(va, vb) <= 1e-5, "wrench volume {} vs {}", va, vb);
 
         // Robust force closure, pose mode: noise lives in the gripper frame, so the same seed
         // draws the same perturbations; only borderline samples may flip.

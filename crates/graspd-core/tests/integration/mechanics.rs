@@ -476,3 +476,121 @@ fn closing_fingers_on_cylinder_finds_antipodal_contacts() {
     // Too narrow an opening starts the fingers inside the object.
     assert!(graspd_core::grasp::close_fingers(&mesh, &pose, 0.03).is_err());
 }
+
+/// The two exact Ferrari-Canny methods — polytope refinement through the support function
+/// (`ferrari_canny_exact`) and branch and bound through `contact_forces_exist`
+/// (`ferrari_canny_exact_bnb`) — bracket the same value: each one's certified lower bound is
+/// below the other's value, on random two- and three-contact grasps, for every contact
+/// model and both cone kinds (sampled Ferrari-Canny, never below the true value, where
+/// branch and bound's force problems are slow); and which grasps are not in force closure
+/// agrees with the force-closure test.
+#[test]
+fn exact_ferrari_canny_by_refinement_agrees_with_branch_and_bound() {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(12);
+    let mut closed = 0;
+    let mut compared = 0;
+    for case in 0..36 {
+        let (kind, model) = [
+            (ConeKind::Pyramid, ContactModel::SoftFinger),
+            (ConeKind::Exact, ContactModel::SoftFinger),
+            (ConeKind::Pyramid, ContactModel::PointWithFriction),
+        ][case % 3];
+        let cone = FrictionCone {
+            kind,
+            model,
+            num_facets: [8, 16, 64][case % 3],
+            mu: rng.random_range(0.2..0.9),
+            ..FrictionCone::default()
+        };
+        let k = if case % 4 == 3 { 3 } else { 2 };
+        let contacts: Vec<Contact> = (0..k)
+            .map(|i| {
+                // Points around a 3 cm ball, outward normals tilted from the radius.
+                let dir = Vector3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                )
+                .normalize();
+                let dir = if i == 1 && k == 2 {
+                    -Vector3::new(
+                        rng.random_range(-0.3..0.3),
+                        rng.random_range(-0.3..0.3),
+                        1.0,
+                    )
+                    .normalize()
+                } else if i == 0 && k == 2 {
+                    Vector3::z()
+                } else {
+                    dir
+                };
+                let tilt = Vector3::new(
+                    rng.random_range(-0.3..0.3),
+                    rng.random_range(-0.3..0.3),
+                    rng.random_range(-0.3..0.3),
+                );
+                Contact::new(Point3::from(0.03 * dir), dir + tilt)
+            })
+            .collect();
+        let map = GraspMap::new(&contacts, model, Point3::new(0.001, -0.002, 0.003));
+        let p = graspd_core::mechanics::forces::ForceProblem::new(map, cone);
+        let a = ferrari_canny_exact(&p, 1e-3, 200_000);
+        // Branch and bound where its force problems are fast (the planar path: two soft
+        // fingers, pyramid); elsewhere sampled Ferrari-Canny (never below the true value).
+        let fast = kind == ConeKind::Pyramid && model == ContactModel::SoftFinger && k == 2;
+        if !fast {
+            let s = ferrari_canny_sampled(&p, 2000, 3).value;
+            let open = !force_closure(p.map(), &cone).in_closure;
+            assert_eq!(a.value == 0.0, open, "case {case}: {a:?}, sampled {s}");
+            assert!(
+                open || a.lower_bound <= s,
+                "case {case}: {a:?} above sampled {s}"
+            );
+            if !open {
+                closed += 1;
+                assert!(
+                    a.certified && a.value <= a.lower_bound * (1.0 + 1e-3),
+                    "{a:?}"
+                );
+            }
+            continue;
+        }
+        let b = ferrari_canny_exact_bnb(&p, 1e-3, 30_000);
+        if a.value == 0.0 || b.value == 0.0 {
+            assert_eq!(
+                a.value == 0.0,
+                b.value == 0.0,
+                "case {case}: refinement {a:?}, branch and bound {b:?}"
+            );
+            continue;
+        }
+        closed += 1;
+        assert!(a.certified, "case {case}: {a:?}");
+        assert!(a.lower_bound <= a.value && a.value <= a.lower_bound * (1.0 + 1e-3));
+        if b.certified {
+            compared += 1;
+            assert!(
+                a.lower_bound <= b.value * (1.0 + 1e-9) && b.lower_bound <= a.value * (1.0 + 1e-9),
+                "case {case}: refinement [{}, {}], branch and bound [{}, {}]",
+                a.lower_bound,
+                a.value,
+                b.lower_bound,
+                b.value
+            );
+        }
+        // The worst direction attains the value: its least contact-force norm is 1 / Q.
+        let w = Wrench::from_column_slice(&a.worst_wrench);
+        assert!((w.norm() - 1.0).abs() < 1e-9);
+        let h = p.min_norm(&w).expect("the worst wrench is resistible");
+        assert!(
+            (1.0 / h - a.value).abs() <= 1e-9 * a.value,
+            "case {case}: 1/h {} vs {}",
+            1.0 / h,
+            a.value
+        );
+    }
+    assert!(
+        closed >= 10 && compared >= 6,
+        "{closed} closed, {compared} compared"
+    );
+}
