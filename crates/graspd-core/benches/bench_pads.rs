@@ -47,12 +47,7 @@ fn main() {
     while let Some(a) = args.next() {
         match a.as_str() {
             "--mesh" => mesh_path = args.next().map(PathBuf::from).unwrap_or_else(|| usage()),
-            "--budget" => {
-                budget = args
-                    .next()
-                    .and_then(|v| v.parse().ok())
-                    .unwrap_or_else(|| usage())
-            }
+            "--budget" => budget = bench::value(&mut args, usage),
             _ => usage(),
         }
     }

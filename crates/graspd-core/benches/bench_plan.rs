@@ -453,7 +453,7 @@ fn main() {
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
-            "--grasps" => grasps_path = args.next().map(PathBuf::from).unwrap_or_else(|| usage()),
+            "--grasps" => grasps_path = bench::value(&mut args, usage),
             "--reps" => {
                 reps = args
                     .next()
@@ -461,12 +461,7 @@ fn main() {
                     .filter(|&n| n > 0)
                     .unwrap_or_else(|| usage())
             }
-            "--budget" => {
-                budget = args
-                    .next()
-                    .and_then(|s| s.parse().ok())
-                    .unwrap_or_else(|| usage())
-            }
+            "--budget" => budget = bench::value(&mut args, usage),
             "--no-full" => full = false,
             "--baseline-plan" => {
                 let v = args.next().unwrap_or_else(|| usage());

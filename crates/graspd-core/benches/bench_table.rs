@@ -60,13 +60,8 @@ fn main() {
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
-            "--grasps" => grasps_path = args.next().map(PathBuf::from).unwrap_or_else(|| usage()),
-            "--budget" => {
-                budget = args
-                    .next()
-                    .and_then(|s| s.parse().ok())
-                    .unwrap_or_else(|| usage())
-            }
+            "--grasps" => grasps_path = bench::value(&mut args, usage),
+            "--budget" => budget = bench::value(&mut args, usage),
             "--no-single-thread" => single = false,
             _ => usage(),
         }

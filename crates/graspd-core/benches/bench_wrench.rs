@@ -49,24 +49,12 @@ fn main() {
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
-            "--grasps" => grasps_path = args.next().map(PathBuf::from).unwrap_or_else(|| usage()),
-            "--budget" => {
-                budget = args
-                    .next()
-                    .and_then(|s| s.parse().ok())
-                    .unwrap_or_else(|| usage())
-            }
-            "--wrenches" => {
-                wrenches_out = Some(args.next().map(PathBuf::from).unwrap_or_else(|| usage()))
-            }
+            "--grasps" => grasps_path = bench::value(&mut args, usage),
+            "--budget" => budget = bench::value(&mut args, usage),
+            "--wrenches" => wrenches_out = Some(bench::value(&mut args, usage)),
             "--no-bnb" => bnb = false,
             "--no-volume" => volume = false,
-            "--num-facets" => {
-                facets = args
-                    .next()
-                    .and_then(|s| s.parse().ok())
-                    .unwrap_or_else(|| usage())
-            }
+            "--num-facets" => facets = bench::value(&mut args, usage),
             _ => usage(),
         }
     }
@@ -144,7 +132,7 @@ fn main() {
             l1.evaluations,
             t_l1["median_s"].as_f64().unwrap() * 1e6,
             vol.value,
-            t_vol["median_s"].as_f64().unwrap() * 1e3
+            t_vol["median_s"].as_f64().unwrap_or(f64::NAN) * 1e3
         );
         rows.push(row);
         let w = primitive_wrenches(&map, &cone, 1.0);

@@ -5,6 +5,14 @@ use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// The value after a command-line flag, parsed; the program's usage (which exits) when it is
+/// missing or does not parse.
+pub fn value<T: std::str::FromStr>(args: &mut impl Iterator<Item = String>, usage: fn() -> !) -> T {
+    args.next()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| usage())
+}
+
 /// Repeats a call at least `min_reps` times, then until `budget_s` seconds or `max_reps`.
 pub struct Timer {
     pub budget_s: f64,

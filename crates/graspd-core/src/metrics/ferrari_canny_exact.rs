@@ -295,7 +295,15 @@ pub fn ferrari_canny_exact(
 ) -> ExactFerrariCanny {
     let mut set = WrenchSet::new(problem);
     let zero = 1e-12 * set.size;
-    let r = inradius(|u| set.support(u), zero, rel_tol, max_evaluations);
+    let r = inradius(
+        |u| {
+            let (h, x) = set.support(u);
+            (h, x, h)
+        },
+        zero,
+        rel_tol,
+        max_evaluations,
+    );
     match r.outcome {
         Outcome::Open => not_closed(Wrench::from_column_slice(&r.direction), r.evaluations),
         Outcome::Certified => certified(

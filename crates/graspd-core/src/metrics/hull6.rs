@@ -81,6 +81,11 @@ pub(crate) struct Hull {
     stamp: u32,
     /// The facets the last [`Hull::add`] replaced.
     replaced: Vec<u32>,
+    /// Scratch of [`Hull::add`], kept between calls: the walk's stack, the horizon (ridge,
+    /// the unseen facet across it, the seen one), the stitching map.
+    stack: Vec<u32>,
+    horizon: Vec<([u32; 5], u32, u32)>,
+    open: HashMap<[u32; 4], (u32, u8), BuildHasherDefault<RidgeHasher>>,
 }
 
 /// The unit normal of the hyperplane through six points (None when they are affinely
@@ -199,6 +204,9 @@ impl Hull {
             seen: Vec::new(),
             stamp: 0,
             replaced: Vec::new(),
+            stack: Vec::new(),
+            horizon: Vec::new(),
+            open: HashMap::default(),
         };
         // Facet i drops vertex i; across its ridge opposite vertex k lies the facet dropping k.
         for drop in 0..7 {
@@ -305,8 +313,15 @@ impl Hull {
         let stamp = self.stamp;
         self.seen.resize(self.facets.len(), 0);
         // Walk the seen facets.
-        let mut stack = vec![seed];
-        let mut visible = Vec::new();
+        let mut stack = std::mem::take(&mut self.stack);
+        let mut visible = std::mem::take(&mut self.replaced);
+        let mut horizon = std::mem::take(&mut self.horizon);
+        let mut open = std::mem::take(&mut self.open);
+        stack.clear();
+        visible.clear();
+        horizon.clear();
+        open.clear();
+        stack.push(seed);
         self.seen[seed as usize] = stamp;
         while let Some(f) = stack.pop() {
             visible.push(f);
@@ -319,7 +334,6 @@ impl Hull {
             }
         }
         // The horizon: ridges of seen facets whose neighbour is unseen.
-        let mut horizon: Vec<([u32; 5], u32, u32)> = Vec::new();
         for &f in &visible {
             let facet = &self.facets[f as usize];
             for k in 0..6 {
@@ -337,50 +351,54 @@ impl Hull {
                 }
             }
         }
-        let mut new_facets = Vec::with_capacity(horizon.len());
+        // The new facets go straight onto the list; an error takes them off again.
         for (ridge, outer, inner) in &horizon {
             let v = [ridge[0], ridge[1], ridge[2], ridge[3], ridge[4], pi];
             let mut nb = [u32::MAX; 6];
             nb[5] = *outer;
-            let f = self
+            match self
                 .cone_facet(v, nb, *inner, *outer)
                 .or_else(|| self.make_facet(v, nb))
-                .ok_or(HullError::Degenerate)?;
-            new_facets.push(f);
+            {
+                Some(f) => self.facets.push(f),
+                None => {
+                    self.facets.truncate(start as usize);
+                    return Err(HullError::Degenerate);
+                }
+            }
         }
         // Stitch: the new facets pair up across ridges holding `pi`, keyed by the other four
         // vertices (sorted, each key exactly twice).
-        let mut open: HashMap<[u32; 4], (u32, u8), BuildHasherDefault<RidgeHasher>> =
-            HashMap::with_capacity_and_hasher(new_facets.len() * 3, Default::default());
-        for a in 0..new_facets.len() {
+        let end = self.facets.len() as u32;
+        for a in start..end {
             for k in 0..5 {
                 let mut key = [0u32; 4];
                 let mut n = 0;
                 for j in 0..5 {
                     if j != k {
-                        key[n] = new_facets[a].v[j];
+                        key[n] = self.facets[a as usize].v[j];
                         n += 1;
                     }
                 }
                 key.sort_unstable();
                 match open.remove(&key) {
                     Some((b, kb)) => {
-                        new_facets[a].nb[k] = start + b;
-                        new_facets[b as usize].nb[kb as usize] = start + a as u32;
+                        self.facets[a as usize].nb[k] = b;
+                        self.facets[b as usize].nb[kb as usize] = a;
                     }
                     None => {
-                        open.insert(key, (a as u32, k as u8));
+                        open.insert(key, (a, k as u8));
                     }
                 }
             }
         }
         if !open.is_empty() {
+            self.facets.truncate(start as usize);
             return Err(HullError::Degenerate);
         }
         for f in &visible {
             self.facets[*f as usize].alive = false;
         }
-        self.replaced = visible;
         // Point the unseen side's links at the new facets: across `ridge`, `outer`'s
         // link is the one opposite its vertex not on the ridge.
         for (a, (ridge, outer, _)) in horizon.iter().enumerate() {
@@ -389,7 +407,10 @@ impl Hull {
                 o.nb[k] = start + a as u32;
             }
         }
-        self.facets.extend(new_facets);
+        self.replaced = visible;
+        self.stack = stack;
+        self.horizon = horizon;
+        self.open = open;
         Ok(start..self.facets.len() as u32)
     }
 
@@ -519,11 +540,12 @@ impl Ord for Queued {
 /// Each step queries `σ` in the nearest facet's normal and adds the support point; it ends
 /// when the bounds agree within `rel_tol`, when a facet's support point does not pass it (the
 /// facet is on the boundary: the bounds meet), when `σ <= zero` in some direction (the origin
-/// is not inside: `Open`), or after `max_evaluations` queries. `support(u)` returns `σ(u)` and
-/// a point of the set attaining it. Starts from the support points of `±e_i` (and of the 64
+/// is not inside: `Open`), or after `max_evaluations` queries. `support(u)` returns `σ(u)`, a
+/// point of the set attaining it, and an upper bound on `r` known at `u` (`σ(u)` itself, or
+/// anything between `r` and it, such as the set's radial extent along `u`). Starts from the support points of `±e_i` (and of the 64
 /// orthant diagonals when those are flat).
 pub(crate) fn inradius(
-    mut support: impl FnMut(&P6) -> (f64, P6),
+    mut support: impl FnMut(&P6) -> (f64, P6, f64),
     zero: f64,
     rel_tol: f64,
     max_evaluations: usize,
@@ -554,13 +576,13 @@ pub(crate) fn inradius(
     let mut points = Vec::with_capacity(128);
     let mut hull = None;
     for (k, u) in starts.iter().enumerate() {
-        let (h, x) = support(u);
+        let (h, x, bound) = support(u);
         evaluations += 1;
         if h <= zero {
             return open(*u, evaluations);
         }
-        if h < upper.0 {
-            upper = (h, *u);
+        if bound < upper.0 {
+            upper = (bound, *u);
         }
         points.push(x);
         if k == 11 || k == starts.len() - 1 {
@@ -599,13 +621,13 @@ pub(crate) fn inradius(
             break;
         }
         let n = hull.facet(f).n;
-        let (h, x) = support(&n);
+        let (h, x, bound) = support(&n);
         evaluations += 1;
         if h <= zero {
             return open(n, evaluations);
         }
-        if h < upper.0 {
-            upper = (h, n);
+        if bound < upper.0 {
+            upper = (bound, n);
         }
         if !hull.sees(f, &x) {
             // The set goes no further than this facet: it is on the boundary, `σ(n) = d`.

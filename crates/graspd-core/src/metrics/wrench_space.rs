@@ -131,7 +131,7 @@ pub fn ferrari_canny_l1(map: &GraspMap, cone: &FrictionCone, torque_scaling: f64
                 best = (h, *p);
             }
         }
-        best
+        (best.0, best.1, best.0)
     };
     // The refinement ends exactly (a finite polytope); the budget only guards degeneracy.
     let r = inradius(support, zero, 1e-12, 100_000);
@@ -181,13 +181,9 @@ mod tests {
     use nalgebra::{Point3, Vector3};
 
     fn random_grasps() -> Vec<GraspMap> {
-        let mut seed = 99u64;
-        let mut rnd = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(99);
+        let mut rnd = move || rng.random_range(-1.0..1.0);
         (0..24)
             .map(|i| {
                 let k = 2 + i % 2;
