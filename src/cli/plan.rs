@@ -4,7 +4,9 @@
 use super::args::{load_gripper, FrameArg, LiftArgs, MeshArgs, MetricArgs, SupportPlaneArg};
 use super::output::{outln, CliError};
 use super::table::{num, render};
-use graspd_core::planner::{plan, ApproachCone, PlanEvent, PlanPhase, PlanRequest, SamplerKind};
+use graspd_core::planner::{
+    plan, ApproachCone, PlanEvent, PlanPhase, PlanRequest, RobotSettings, SamplerKind,
+};
 use graspd_core::score::Metric;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -71,6 +73,13 @@ pub struct Args {
     frame: FrameArg,
     #[command(flatten)]
     mesh_args: MeshArgs,
+    /// The mesh's frame name, stamped on every pose of the robot output (default the mesh
+    /// file's name without its extension).
+    #[arg(long)]
+    frame_id: Option<String>,
+    /// The retreat after the grasp (m; against gravity).
+    #[arg(long)]
+    retreat_distance: Option<f64>,
     /// Print JSON.
     #[arg(long)]
     json: bool,
@@ -111,6 +120,17 @@ pub fn run(a: Args) -> Result<(), CliError> {
         support_plane: a.support_plane.support_plane.clone(),
         score,
         include_failing: a.include_failing,
+        robot: RobotSettings {
+            frame_id: Some(a.frame_id.clone().unwrap_or_else(|| {
+                a.mesh
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .filter(|s| !s.trim().is_empty())
+                    .unwrap_or_else(|| graspd_core::planner::robot::DEFAULT_FRAME_ID.into())
+            })),
+            retreat_distance: a.retreat_distance,
+            ..RobotSettings::default()
+        },
         ..PlanRequest::default()
     };
     let bar = ProgressBar::new(req.candidates as u64);

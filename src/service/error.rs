@@ -402,6 +402,7 @@ impl From<graspd_core::planner::PlanError> for ServiceError {
             PlanError::Settings(graspd_core::score::SettingsError::Invalid { field, message }) => {
                 Self::invalid(format!("score.{field}"), message)
             }
+            PlanError::Robot(r) => Self::invalid(format!("robot.{}", r.field), r.message),
         }
     }
 }

@@ -43,8 +43,12 @@ impl Service {
         let queue = Arc::new(EventQueue::default());
         let cancel = Arc::new(AtomicBool::new(false));
         let (q, c) = (queue.clone(), cancel.clone());
-        let req = call.request;
+        let mut req = call.request;
         let mesh_id = call.mesh_id.clone();
+        // The grasps' frame is the mesh's: named by its id unless the request names it.
+        req.robot
+            .frame_id
+            .get_or_insert_with(|| mesh_id.as_str().to_string());
         let pool = self.inner.pool.clone();
         let job = async move {
             pool.run(Op::Plan, move || {
@@ -69,6 +73,7 @@ impl Service {
                     Ok(r) => q.close_with(PlanStreamEvent::Summary(Box::new(PlanSummary {
                         mesh_id,
                         metric: r.metric,
+                        frame_id: r.frame_id,
                         grasps: r.grasps.len(),
                         message: r.message,
                         warnings: r.warnings,

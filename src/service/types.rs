@@ -290,6 +290,9 @@ pub struct PlanSummary {
     pub mesh_id: MeshId,
     /// The metric that ranked the grasps.
     pub metric: graspd_core::score::Metric,
+    /// The frame of every pose and direction in the grasps (the request's
+    /// `robot.frame_id`, default the mesh id).
+    pub frame_id: String,
     /// Grasps returned (each was streamed before the summary).
     pub grasps: usize,
     /// Why there are none, when there are none.

@@ -665,6 +665,26 @@ async fn plan_grasps_on_the_pawn() {
         let [f0, f1] = [&g.gripper_boxes[0], &g.gripper_boxes[1]];
         assert!((f0.centre[1] + f0.half_extents[1] - g.pad_faces[0]).abs() < 1e-12);
         assert!((f1.centre[1] - f1.half_extents[1] - g.pad_faces[1]).abs() < 1e-12);
+        // Robot output in the mesh's frame, named by its id: the generic hand of the sawyer
+        // preset, whose prismatic joints are half the openings.
+        let robot = g.robot.as_ref().expect("robot output");
+        assert_eq!(robot.frame_id, pawn.id);
+        assert_eq!(robot.hand_frame, "sawyer_hand");
+        let pre = robot.pre_grasp_posture.as_ref().unwrap();
+        assert_eq!(
+            pre.joint_names,
+            ["sawyer_finger_joint1", "sawyer_finger_joint2"]
+        );
+        assert_eq!(pre.positions, [g.opening / 2.0; 2]);
+        let closed = robot.grasp_posture.as_ref().unwrap();
+        assert!((2.0 * closed.positions[0] - (g.pad_faces[1] - g.pad_faces[0])).abs() < 1e-12);
+        assert_eq!(robot.hand_pose.as_ref().unwrap().orientation.len(), 4);
+        assert_eq!(
+            robot.approach.as_ref().unwrap().direction,
+            g.approach_direction
+        );
+        assert_eq!(robot.retreat.as_ref().unwrap().direction, [0.0, 0.0, 1.0]);
+        assert_eq!(robot.grip_force, 35.0);
     }
     let summaries: Vec<_> = events
         .iter()
@@ -682,6 +702,7 @@ async fn plan_grasps_on_the_pawn() {
     // It names the mesh and the ranking metric (the default: lift probability); the pawn's
     // size suggests no other units.
     assert_eq!(summary.mesh_id, pawn.id);
+    assert_eq!(summary.frame_id, pawn.id);
     assert_eq!(summary.metric, proto::Metric::LiftProbability as i32);
     assert!(summary.warnings.is_empty(), "{:?}", summary.warnings);
     let gripper = summary.gripper.as_ref().unwrap();
@@ -697,6 +718,34 @@ async fn plan_grasps_on_the_pawn() {
     // Deterministic for a seed.
     let again = plan_events(&fx.client, pawn_plan(&pawn.id, 200)).await;
     assert_eq!(grasps_of(&again), grasps);
+
+    // A named frame; a bad robot setting is INVALID_ARGUMENT naming its field.
+    let named = proto::PlanGraspsRequest {
+        robot: Some(proto::RobotSettings {
+            frame_id: Some("pawn_link".into()),
+            ..Default::default()
+        }),
+        ..pawn_plan(&pawn.id, 50)
+    };
+    let events = plan_events(&fx.client, named).await;
+    assert!(grasps_of(&events)
+        .iter()
+        .all(|g| g.robot.as_ref().unwrap().frame_id == "pawn_link"));
+    let bad = proto::PlanGraspsRequest {
+        robot: Some(proto::RobotSettings {
+            retreat_direction: vec![0.0, 0.0],
+            ..Default::default()
+        }),
+        ..pawn_plan(&pawn.id, 50)
+    };
+    let s = expect_code(
+        fx.client.clone().plan_grasps(bad).await.map(|_| ()),
+        Code::InvalidArgument,
+    );
+    assert_eq!(
+        metadata(&s, "graspd-error-field"),
+        "robot.retreat_direction"
+    );
     fx.stop().await;
 }
 

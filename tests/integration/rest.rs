@@ -676,6 +676,9 @@ async fn plan_json_and_ndjson_on_the_pawn() {
     for (i, g) in grasps.iter().enumerate() {
         assert_eq!(g["rank"], i + 1);
         assert_eq!(g["metrics"]["force_closure"], true);
+        assert_eq!(g["robot"]["frame_id"], id.as_str());
+        assert_eq!(g["robot"]["hand_frame"], "sawyer_hand");
+        assert_eq!(g["robot"]["approach"]["desired_distance"], 0.05);
     }
     let summary = &doc["summary"];
     assert_eq!(summary["grasps"], grasps.len());
@@ -683,6 +686,7 @@ async fn plan_json_and_ndjson_on_the_pawn() {
     assert_eq!(summary["gripper"]["name"], "sawyer");
     assert_eq!(summary["stats"]["scored"], 200);
     assert_eq!(summary["mesh_id"], id.as_str());
+    assert_eq!(summary["frame_id"], id.as_str());
     assert_eq!(summary["metric"], "lift_probability");
     assert!(summary.get("warnings").is_none(), "{summary}");
 
@@ -738,6 +742,14 @@ async fn plan_json_and_ndjson_on_the_pawn() {
     )
     .await;
     assert_eq!(p["field"], "top", "{p}");
+    // Robot output settings: a frame name must be a name.
+    let p = problem(
+        s.post_json(&path, &json!({"robot": {"frame_id": " "}}), None)
+            .await,
+        400,
+    )
+    .await;
+    assert_eq!(p["field"], "robot.frame_id", "{p}");
     let p = problem(
         s.post_json(&path, &json!({"gripper": "robotiq-3f"}), None)
             .await,

@@ -334,6 +334,34 @@ pub fn planned_grasp(g: PlannedGrasp) -> proto::PlannedGrasp {
             .iter()
             .map(|c| c.name().to_string())
             .collect(),
+        robot: Some(robot_grasp(g.robot)),
+    }
+}
+
+fn robot_grasp(r: graspd_core::planner::RobotGrasp) -> proto::RobotGrasp {
+    let pose = |p: graspd_core::planner::RobotPose| proto::RobotPose {
+        position: p.position.to_vec(),
+        orientation: p.orientation.to_vec(),
+    };
+    let motion = |m: graspd_core::planner::robot::HandMotion| proto::HandMotion {
+        direction: m.direction.to_vec(),
+        desired_distance: m.desired_distance,
+        min_distance: m.min_distance,
+    };
+    let posture = |p: graspd_core::planner::robot::FingerPosture| proto::FingerPosture {
+        joint_names: p.joint_names,
+        positions: p.positions,
+    };
+    proto::RobotGrasp {
+        frame_id: r.frame_id,
+        hand_frame: r.hand_frame,
+        hand_pose: Some(pose(r.hand_pose)),
+        pre_grasp_pose: Some(pose(r.pre_grasp_pose)),
+        approach: Some(motion(r.approach)),
+        retreat: Some(motion(r.retreat)),
+        pre_grasp_posture: Some(posture(r.pre_grasp_posture)),
+        grasp_posture: Some(posture(r.grasp_posture)),
+        grip_force: r.grip_force,
     }
 }
 
@@ -366,6 +394,7 @@ fn summary(s: PlanSummary) -> proto::PlanSummary {
         message: s.message,
         mesh_id: s.mesh_id.to_string(),
         metric: metric(s.metric) as i32,
+        frame_id: s.frame_id,
         warnings: s.warnings,
         stats: Some(stats(s.stats)),
         gripper: Some(gripper(s.gripper)),

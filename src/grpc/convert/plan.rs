@@ -5,7 +5,7 @@ use super::{enum_value, required};
 use crate::grpc::proto;
 use crate::service::{PlanCall, ServiceError};
 use graspd_core::gripper::approach::ApproachCone;
-use graspd_core::planner::{PlanRequest, SamplerKind};
+use graspd_core::planner::{PlanRequest, RobotSettings, SamplerKind};
 
 fn sampler(v: i32) -> Result<Option<SamplerKind>, ServiceError> {
     use proto::SamplerKind as P;
@@ -13,6 +13,27 @@ fn sampler(v: i32) -> Result<Option<SamplerKind>, ServiceError> {
         P::Unspecified => None,
         P::Antipodal => Some(SamplerKind::Antipodal),
         P::UniformPairs => Some(SamplerKind::UniformPairs),
+    })
+}
+
+/// The robot-output settings: unset fields keep their defaults.
+fn robot_settings(o: proto::RobotSettings) -> Result<RobotSettings, ServiceError> {
+    Ok(RobotSettings {
+        frame_id: o.frame_id,
+        hand_frame: o.hand_frame,
+        finger_joint_names: (!o.finger_joint_names.is_empty()).then_some(o.finger_joint_names),
+        min_approach_distance: o.min_approach_distance,
+        retreat_direction: if o.retreat_direction.is_empty() {
+            None
+        } else {
+            Some(required::<3>(
+                &o.retreat_direction,
+                || "robot.retreat_direction".into(),
+                "x, y, z",
+            )?)
+        },
+        retreat_distance: o.retreat_distance,
+        min_retreat_distance: o.min_retreat_distance,
     })
 }
 
@@ -52,6 +73,9 @@ pub fn plan_call(r: proto::PlanGraspsRequest) -> Result<PlanCall, ServiceError> 
     q.nms_angle = r.nms_angle.unwrap_or(q.nms_angle);
     q.score = score_settings(r.score, q.score, "score")?;
     q.include_failing = r.include_failing;
+    if let Some(o) = r.robot {
+        q.robot = robot_settings(o)?;
+    }
     Ok(PlanCall {
         mesh_id: super::input::mesh_id(&r.mesh_id)?,
         request: q,

@@ -5,6 +5,8 @@
 //!   ([`GripperError`]).
 //! * [`Gripper::boxes`]: the two fingers and the palm as [`GripperBox`]es in the tip frame,
 //!   optionally swept back along the approach path.
+//! * [`Hand`]: how it mounts on a robot (the mounting frame, the TCP offset, the finger
+//!   joints as functions of the opening).
 //! * [`CollisionChecker`]: whether the boxes at a tip pose hit the object ([`Mesh`]) or the
 //!   [`SupportPlane`] it rests on.
 //!
@@ -19,6 +21,7 @@ mod choice;
 mod collision;
 mod error;
 mod geometry;
+mod hand;
 mod presets;
 mod spec;
 
@@ -28,4 +31,5 @@ pub use collision::{
 };
 pub use error::GripperError;
 pub use geometry::{GripperBox, Part, PartBox};
+pub use hand::{FingerLinkage, Hand};
 pub use spec::{Gripper, DEFAULT_PREGRASP_CLEARANCE, MAX_GRIPPER_LENGTH};

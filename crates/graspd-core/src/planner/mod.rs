@@ -7,6 +7,7 @@
 
 mod adaptive;
 mod request;
+pub mod robot;
 pub mod sampler;
 
 pub use crate::gripper::approach::{
@@ -17,6 +18,7 @@ pub use request::{
     EmptyReason, PlanCheck, PlanError, PlanEvent, PlanPhase, PlanRequest, PlanResult, PlanStats,
     PlannedGrasp, MAX_CANDIDATES, MIN_D_THETA,
 };
+pub use robot::{RobotGrasp, RobotPose, RobotSettings};
 pub use sampler::{
     sample_candidates, sample_candidates_with_progress, SampleStats, SamplerKind, SamplerParams,
 };
@@ -637,9 +639,21 @@ impl Planning<'_> {
                 scored.force_closure = None;
                 scored.force_closure_detail = None;
             }
-            let mut planned = PlannedGrasp::new(0, i, final_score, &grasp, approach, scored);
+            let faces = closure.pads.map(|p| p.face_y);
+            let robot = robot::robot_grasp(
+                &req.robot,
+                &req.gripper,
+                &pose,
+                opening,
+                faces,
+                req.standoff,
+                &-up,
+                s.lift_params(mesh, &req.gripper).grip_force,
+            );
+            let mut planned =
+                PlannedGrasp::new(0, i, final_score, &grasp, approach, scored, robot);
             planned.failed_checks = failed;
-            planned.pad_faces = closure.pads.map(|p| p.face_y);
+            planned.pad_faces = faces;
             planned.gripper_boxes = req
                 .gripper
                 .closed_boxes(planned.pad_faces)
@@ -789,6 +803,7 @@ pub fn plan(
             reason,
             message,
             metric: req.metric,
+            frame_id: req.robot.frame().to_string(),
             warnings: warnings.clone(),
             grasps,
             gripper: req.gripper.clone(),

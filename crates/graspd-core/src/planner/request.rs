@@ -1,6 +1,7 @@
 //! The plan request and result types (defined once; the CLI and the service convert into
 //! and out of them).
 
+use super::robot::{RobotGrasp, RobotSettings, RobotSettingsError};
 use super::sampler::{SampleStats, SamplerKind};
 use crate::grasp::{pose_to_matrix, Grasp};
 use crate::gripper::approach::{Approach, ApproachCone};
@@ -58,6 +59,8 @@ pub struct PlanRequest {
     /// Also return grasps whose pad contacts fail the force-closure or gravity check (each
     /// flagged in [`PlannedGrasp::failed_checks`]); by default they are not returned.
     pub include_failing: bool,
+    /// Robot output: the frame names, the approach's and the retreat's distances.
+    pub robot: RobotSettings,
 }
 
 /// The metrics reported for each planned grasp unless `score.metrics` names others.
@@ -113,6 +116,7 @@ impl Default for PlanRequest {
                 ..ScoreSettings::default()
             },
             include_failing: false,
+            robot: RobotSettings::default(),
         }
     }
 }
@@ -134,6 +138,9 @@ pub enum PlanError {
     /// The metric settings are invalid.
     #[error("score settings: {0}")]
     Settings(#[from] SettingsError),
+    /// The robot-output settings are invalid.
+    #[error("{0}")]
+    Robot(#[from] RobotSettingsError),
 }
 
 impl PlanRequest {
@@ -141,6 +148,19 @@ impl PlanRequest {
     pub fn validate(&self) -> Result<(), PlanError> {
         self.gripper.validate()?;
         self.score.validate()?;
+        self.robot.validate(&self.gripper)?;
+        if let Some(m) = self.robot.min_approach_distance {
+            if m > self.standoff {
+                return Err(RobotSettingsError {
+                    field: "min_approach_distance",
+                    message: format!(
+                        "must be at most the standoff ({} m), the approach the planner checks",
+                        crate::number::Short(self.standoff)
+                    ),
+                }
+                .into());
+            }
+        }
         let bad = |field, message: String| Err(PlanError::Invalid { field, message });
         if self.candidates == 0 || self.candidates > MAX_CANDIDATES {
             return bad(
@@ -377,6 +397,9 @@ pub struct PlannedGrasp {
     pub gripper_boxes: Vec<crate::gripper::PartBox>,
     /// The checks its pad contacts fail (empty unless the request has `include_failing`).
     pub failed_checks: Vec<PlanCheck>,
+    /// What a robot needs to execute it: the hand pose, the pre-grasp pose and approach,
+    /// the retreat, the finger joints and the grip force, in the mesh's frame.
+    pub robot: RobotGrasp,
 }
 
 /// A check a planned grasp's pad contacts must pass to be returned.
@@ -410,6 +433,7 @@ impl PlannedGrasp {
         g: &Grasp,
         a: Approach,
         metrics: GraspScore,
+        robot: RobotGrasp,
     ) -> Self {
         let q = g.tip_pose.rotation;
         let t = g.tip_pose.translation.vector;
@@ -433,6 +457,7 @@ impl PlannedGrasp {
             pad_faces: [-0.5 * g.opening, 0.5 * g.opening],
             gripper_boxes: Vec::new(),
             failed_checks: Vec::new(),
+            robot,
         }
     }
 }
@@ -449,6 +474,9 @@ pub struct PlanResult {
     pub message: Option<String>,
     /// The metric that ranked the grasps.
     pub metric: Metric,
+    /// The frame of every pose and direction in the grasps: the mesh's
+    /// ([`RobotSettings::frame_id`]).
+    pub frame_id: String,
     /// What the caller should know about the plan: the mesh's units warning, when its size
     /// suggests the file was read in the wrong units.
     pub warnings: Vec<String>,

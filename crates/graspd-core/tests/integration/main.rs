@@ -16,4 +16,5 @@ mod mesh_formats;
 mod mesh_fuzz;
 mod mesh_reference;
 mod planner;
+mod robot;
 mod shapes;
