@@ -88,10 +88,10 @@ def to_pose_stamped(pose: PoseLike, frame_id: str, stamp: Any = None) -> Dict[st
     return {"header": _header(frame_id, stamp), "pose": _pose_msg(pose)}
 
 
-def _posture(p: FingerPosture, frame_id: str, seconds: float) -> Dict[str, Any]:
+def _posture(p: FingerPosture, frame_id: str, seconds: float, stamp: Any) -> Dict[str, Any]:
     """trajectory_msgs/JointTrajectory with one point reached at ``seconds``."""
     return {
-        "header": _header(frame_id),
+        "header": _header(frame_id, stamp),
         "joint_names": list(p.joint_names),
         "points": [
             {
@@ -105,11 +105,11 @@ def _posture(p: FingerPosture, frame_id: str, seconds: float) -> Dict[str, Any]:
     }
 
 
-def _translation(m: HandMotion, frame_id: str) -> Dict[str, Any]:
+def _translation(m: HandMotion, frame_id: str, stamp: Any) -> Dict[str, Any]:
     """moveit_msgs/GripperTranslation."""
     x, y, z = (float(v) for v in m.direction)
     return {
-        "direction": {"header": _header(frame_id), "vector": {"x": x, "y": y, "z": z}},
+        "direction": {"header": _header(frame_id, stamp), "vector": {"x": x, "y": y, "z": z}},
         "desired_distance": float(m.desired_distance),
         "min_distance": float(m.min_distance),
     }
@@ -132,15 +132,18 @@ def to_moveit_grasp(
     id: Optional[str] = None,
     frame_id: Optional[str] = None,
     posture_time: float = 0.5,
-    allowed_touch_objects: Iterable[str] = (),
+    allowed_touch_objects: Optional[Iterable[str]] = None,
+    stamp: Any = None,
 ) -> Dict[str, Any]:
     """A moveit_msgs/msg/Grasp dict of a planned grasp (its ``robot`` output): the hand pose
     as ``grasp_pose``, the approach and the retreat (``post_place_retreat`` is the approach
     reversed, back out along it), the finger joints open and closed (each reached after
     ``posture_time`` s), ``grasp_quality`` the planner's score and ``max_contact_force`` the
     grip force (N). The frame is ``frame_id``, else the grasp's, else the plan's. ``id``
-    defaults to "graspd-RANK"; ``allowed_touch_objects``: the collision-object ids the hand may
-    touch (usually the object's own)."""
+    defaults to "FRAME/RANK"; ``allowed_touch_objects``: the collision-object ids the hand may
+    touch (default the frame's name, the object's own id when the object is published under
+    it), as the README's "From a grasp to a robot" maps them. ``stamp``: every header's time
+    (seconds or {sec, nanosec}; default 0, "the latest transform" to tf2)."""
     robot = grasp.robot
     if robot is None:
         raise ValueError(
@@ -154,16 +157,16 @@ def to_moveit_grasp(
         min_distance=robot.approach.min_distance,
     )
     return {
-        "id": id if id is not None else f"graspd-{grasp.rank}",
-        "pre_grasp_posture": _posture(robot.pre_grasp_posture, frame, posture_time),
-        "grasp_posture": _posture(robot.grasp_posture, frame, posture_time),
-        "grasp_pose": to_pose_stamped(robot.hand_pose, frame),
+        "id": id if id is not None else f"{frame}/{grasp.rank}",
+        "pre_grasp_posture": _posture(robot.pre_grasp_posture, frame, posture_time, stamp),
+        "grasp_posture": _posture(robot.grasp_posture, frame, posture_time, stamp),
+        "grasp_pose": to_pose_stamped(robot.hand_pose, frame, stamp),
         "grasp_quality": float(grasp.score),
-        "pre_grasp_approach": _translation(robot.approach, frame),
-        "post_grasp_retreat": _translation(robot.retreat, frame),
-        "post_place_retreat": _translation(back, frame),
+        "pre_grasp_approach": _translation(robot.approach, frame, stamp),
+        "post_grasp_retreat": _translation(robot.retreat, frame, stamp),
+        "post_place_retreat": _translation(back, frame, stamp),
         "max_contact_force": float(robot.grip_force),
-        "allowed_touch_objects": [str(o) for o in allowed_touch_objects],
+        "allowed_touch_objects": [frame] if allowed_touch_objects is None else [str(o) for o in allowed_touch_objects],
     }
 
 
@@ -171,10 +174,11 @@ def to_pose_array(
     grasps: Union[Plan, Iterable[PlannedGrasp]],
     frame_id: Optional[str] = None,
     which: str = "hand_pose",
+    stamp: Any = None,
 ) -> Dict[str, Any]:
     """A geometry_msgs/msg/PoseArray dict of the grasps' poses: ``which`` is "hand_pose"
     (the hand frame, from the robot output), "pre_grasp_pose" or "tip_pose" (the tip frame
-    at the grasp centre)."""
+    at the grasp centre); ``stamp`` as in :func:`to_moveit_grasp`."""
     plan = grasps if isinstance(grasps, Plan) else None
     items: List[PlannedGrasp] = list(grasps)
     frame = frame_id or (_frame(items[0], plan, None) if items else (plan.frame_id if plan else None) or "mesh")
@@ -186,4 +190,4 @@ def to_pose_array(
             if g.robot is None:
                 raise ValueError(f"grasp {g.rank} has no robot output for {which}")
             poses.append(_pose_msg(getattr(g.robot, which)))
-    return {"header": _header(frame), "poses": poses}
+    return {"header": _header(frame, stamp), "poses": poses}

@@ -82,7 +82,7 @@ def test_moveit_grasp_of_a_known_grasp():
     g = graspd.PlannedGrasp(GRASP_DICT)
     m = ros.to_moveit_grasp(g, allowed_touch_objects=["pawn"])
     check_grasp_msg(m, "object")
-    assert m["id"] == "graspd-2" and m["grasp_quality"] == 0.75 and m["max_contact_force"] == 70.0
+    assert m["id"] == "object/2" and m["grasp_quality"] == 0.75 and m["max_contact_force"] == 70.0
     assert m["allowed_touch_objects"] == ["pawn"]
     assert m["grasp_pose"]["pose"] == {
         "position": {"x": 0.01, "y": 0.02, "z": 0.15}, "orientation": {"x": 1.0, "y": 0.0, "z": 0.0, "w": 0.0}}
@@ -98,6 +98,7 @@ def test_moveit_grasp_of_a_known_grasp():
     assert m["grasp_posture"]["points"][0]["time_from_start"] == {"sec": 0, "nanosec": 500_000_000}
     m2 = ros.to_moveit_grasp(g, id="g", frame_id="world", posture_time=1.25)
     check_grasp_msg(m2, "world")
+    assert m2["allowed_touch_objects"] == ["world"]
     assert m2["id"] == "g" and m2["grasp_posture"]["points"][0]["time_from_start"] == {"sec": 1, "nanosec": 250_000_000}
 
 
@@ -133,6 +134,7 @@ def test_a_real_plan(pawn_path):
     for g in plan:
         m = ros.to_moveit_grasp(g, plan)
         check_grasp_msg(m, "pawn")
+        assert m["id"] == f"pawn/{g.rank}" and m["allowed_touch_objects"] == ["pawn"]
         assert m["grasp_quality"] == g.score and m["max_contact_force"] == g.robot.grip_force
         p = m["grasp_pose"]["pose"]["position"]
         assert [p["x"], p["y"], p["z"]] == g.robot.hand_pose.position.tolist()
