@@ -252,9 +252,9 @@ def _quat_from_rotation(r: np.ndarray) -> np.ndarray:
     else:
         s = 2.0 * math.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1])
         q = [(r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s, (r[1, 0] - r[0, 1]) / s]
-    q = np.asarray(q)
-    q /= np.linalg.norm(q)
-    return -q if q[3] < 0 else q
+    u = np.asarray(q, dtype=np.float64)
+    u /= np.linalg.norm(u)
+    return -u if u[3] < 0 else u
 
 
 @dataclass(frozen=True, eq=False)
