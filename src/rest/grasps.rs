@@ -5,6 +5,7 @@ use super::extract::{
     glb_response, ndjson_error_line, ndjson_line, ndjson_lines, request_context, wants_glb,
     wants_ndjson, JsonBody, MeshIdPath, Query, TimeoutParams,
 };
+use super::openapi::Binary;
 use super::problem::Problem;
 use super::AppState;
 use crate::service::{
@@ -126,7 +127,7 @@ pub struct PlanResponse {
             content(
                 (PlanResponse = "application/json"),
                 (PlanStreamEvent = "application/x-ndjson"),
-                ("model/gltf-binary")
+                (inline(Binary) = "model/gltf-binary")
             )),
         (status = 400, description = "A malformed request: the problem's `field` names the offending value", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such mesh", body = Problem, content_type = "application/problem+json"),

@@ -3,6 +3,7 @@
 use super::extract::{
     body_error, drain, glb_response, request_context, MeshIdPath, Query, TimeoutParams,
 };
+use super::openapi::Binary;
 use super::problem::Problem;
 use super::AppState;
 use crate::service::{ListMeshesRequest, MeshInfo, MeshPage, UploadMeta};
@@ -60,7 +61,7 @@ pub struct UploadParams {
     params(UploadParams),
     request_body(
         description = "The mesh file's bytes (OBJ, STL, PLY or OFF), streamed; any Content-Type but a multipart form is accepted",
-        content(("application/octet-stream"))
+        content = inline(Binary), content_type = "application/octet-stream"
     ),
     responses(
         (status = 200, description = "The mesh is stored (now, or already by an earlier upload of the same bytes and options)",
@@ -191,7 +192,7 @@ pub async fn get_mesh(
     operation_id = "get_mesh_geometry",
     params(("id" = String, Path, description = "Mesh id (32 lowercase hex digits)"), TimeoutParams),
     responses(
-        (status = 200, description = "The mesh as GLB", content(("model/gltf-binary"))),
+        (status = 200, description = "The mesh as GLB", body = inline(Binary), content_type = "model/gltf-binary"),
         (status = 400, description = "Not a mesh id", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such mesh", body = Problem, content_type = "application/problem+json"),
         (status = 429, description = "The compute pool is full (`max_queue`): retry after `Retry-After` seconds", body = Problem, content_type = "application/problem+json"),

@@ -263,8 +263,9 @@ pub struct PlanCall {
 }
 
 /// One line of a plan stream, tagged by `event`: `progress` (coalesced: a slow reader sees
-/// the latest counts), `grasp` (each final grasp, best first), then one `summary`.
-#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+/// the latest counts), `grasp` (each final grasp, best first), then one `summary`. (Its
+/// OpenAPI schema, one named schema per event, is in `crate::rest::openapi`.)
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
 pub enum PlanStreamEvent {
     /// Progress of a phase.

@@ -935,11 +935,34 @@ fn refs(v: &Value, out: &mut Vec<String>) {
     }
 }
 
-/// The names of `schema`'s properties (following a `$ref` into `components`).
+/// The object schemas that make up `schema`: itself, or the parts of its `allOf` (following
+/// each `$ref` into `components`).
+fn object_parts<'a>(doc: &'a Value, schema: &'a Value) -> Vec<&'a Value> {
+    let resolve = |s: &'a Value| match s["$ref"].as_str() {
+        Some(r) => {
+            let name = r.strip_prefix("#/components/schemas/").unwrap();
+            &doc["components"]["schemas"][name]
+        }
+        None => s,
+    };
+    match schema["allOf"].as_array() {
+        Some(parts) => parts
+            .iter()
+            .flat_map(|p| object_parts(doc, resolve(p)))
+            .collect(),
+        None => vec![resolve(schema)],
+    }
+}
+
+/// The names of `schema`'s properties (following a `$ref` into `components`; an `allOf`'s
+/// parts together).
 fn properties(doc: &Value, name: &str) -> BTreeSet<String> {
     let schema = &doc["components"]["schemas"][name];
     assert!(schema.is_object(), "no schema {name}");
-    sorted_keys(&schema["properties"])
+    object_parts(doc, schema)
+        .into_iter()
+        .flat_map(|p| sorted_keys(&p["properties"]))
+        .collect()
 }
 
 /// Every key of `value` is a property of schema `name`, and every required property is there.
@@ -951,11 +974,98 @@ fn conforms(doc: &Value, name: &str, value: &Value) {
         keys.is_subset(&props),
         "{name}: {keys:?} not all in {props:?}"
     );
-    for r in schema["required"].as_array().into_iter().flatten() {
-        assert!(
-            keys.contains(r.as_str().unwrap()),
-            "{name}: required {r} missing in {value}"
-        );
+    for part in object_parts(doc, schema) {
+        for r in part["required"].as_array().into_iter().flatten() {
+            assert!(
+                keys.contains(r.as_str().unwrap()),
+                "{name}: required {r} missing in {value}"
+            );
+        }
+    }
+}
+
+/// The member of the tagged union `union` that `value` is, by the union's discriminator
+/// (checked: that schema's tag property allows only the value's tag).
+fn member_for(doc: &Value, union: &str, value: &Value) -> String {
+    let d = &doc["components"]["schemas"][union]["discriminator"];
+    let property = d["propertyName"].as_str().unwrap();
+    let tag = &value[property];
+    let name = d["mapping"][tag.as_str().unwrap()]
+        .as_str()
+        .unwrap_or_else(|| panic!("{union}: no member for {tag}"))
+        .strip_prefix("#/components/schemas/")
+        .unwrap()
+        .to_string();
+    let schema = &doc["components"]["schemas"][name.as_str()];
+    let tags: Vec<&Value> = object_parts(doc, schema)
+        .into_iter()
+        .filter_map(|p| p["properties"][property]["enum"].as_array())
+        .flatten()
+        .collect();
+    assert_eq!(tags, [tag], "{union}: {name}'s {property}");
+    name
+}
+
+/// What code generators need of the unions under `v` (openapi-python-client takes the whole
+/// document: scripts/openapi-client generates a client with it): a `oneOf` member is a
+/// `$ref` or has a `type`; it is not an inline `allOf` (merged before the schemas it names
+/// are known); an inline object member has a `title` (its class's name) and no inline
+/// object property; a discriminator maps every tag to a schema that exists.
+fn generator_friendly(doc: &Value, v: &Value, at: &str) {
+    match v {
+        Value::Object(o) => {
+            for m in o
+                .get("oneOf")
+                .and_then(Value::as_array)
+                .into_iter()
+                .flatten()
+            {
+                if m.get("$ref").is_some() {
+                    continue;
+                }
+                assert!(
+                    m.get("allOf").is_none(),
+                    "{at}: an inline allOf in a oneOf: {m}"
+                );
+                assert!(
+                    m["type"].is_string(),
+                    "{at}: a oneOf member without a type: {m}"
+                );
+                if m["type"] == "object" {
+                    assert!(
+                        m["title"].is_string(),
+                        "{at}: an untitled object in a oneOf: {m}"
+                    );
+                    for (k, p) in m["properties"].as_object().into_iter().flatten() {
+                        assert!(
+                            p.get("$ref").is_some() || p["type"] != "object",
+                            "{at}: inline object {k} in a oneOf's object: {m}"
+                        );
+                    }
+                }
+            }
+            if let Some(mapping) = o.get("discriminator").map(|d| &d["mapping"]) {
+                for (tag, r) in mapping.as_object().unwrap() {
+                    let name = r
+                        .as_str()
+                        .and_then(|r| r.strip_prefix("#/components/schemas/"))
+                        .unwrap_or_else(|| panic!("{at}: {tag} maps to {r}"));
+                    assert!(
+                        doc["components"]["schemas"][name].is_object(),
+                        "{at}: {tag} maps to a missing {name}"
+                    );
+                }
+            }
+            for (k, x) in o {
+                generator_friendly(doc, x, &format!("{at}/{k}"));
+            }
+        }
+        Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                generator_friendly(doc, x, &format!("{at}/{i}"));
+            }
+        }
+        _ => {}
     }
 }
 
@@ -1006,9 +1116,26 @@ async fn openapi_document_describes_the_api() {
             "dangling {r}"
         );
     }
-    // The upload takes raw bytes and its query parameters are documented.
+    // The upload takes raw bytes (a binary string, which generators take as a file) and its
+    // query parameters are documented; the GLB answers are binary too.
     let upload = &paths["/v1/meshes"]["post"];
-    assert!(upload["requestBody"]["content"]["application/octet-stream"].is_object());
+    let binary = json!({"type": "string", "format": "binary"});
+    assert_eq!(
+        upload["requestBody"]["content"]["application/octet-stream"]["schema"],
+        binary
+    );
+    assert_eq!(
+        paths["/v1/meshes/{id}/geometry"]["get"]["responses"]["200"]["content"]
+            ["model/gltf-binary"]["schema"],
+        binary
+    );
+    assert_eq!(
+        paths["/v1/meshes/{id}/plan"]["post"]["responses"]["200"]["content"]["model/gltf-binary"]
+            ["schema"],
+        binary
+    );
+    // Every union is one that code generators can use.
+    generator_friendly(&doc, &doc, "");
     let params: BTreeSet<&str> = upload["parameters"]
         .as_array()
         .unwrap()
@@ -1129,6 +1256,63 @@ async fn openapi_document_describes_the_api() {
     conforms(&doc, "PlanStats", &plan["summary"]["stats"]);
     conforms(&doc, "Gripper", &plan["summary"]["gripper"]);
     conforms(&doc, "PlannedGrasp", &plan["grasps"][0]);
+    // The support plane, resolved for the mesh: `{"custom": Plane}`.
+    let plane = &plan["summary"]["support_plane"];
+    assert_eq!(sorted_keys(plane), BTreeSet::from(["custom".to_string()]));
+    conforms(&doc, "Plane", &plane["custom"]);
+    // Each event of a plan stream is the member of PlanStreamEvent its tag names.
+    let stream = s
+        .post_json(
+            &format!("/v1/meshes/{id}/plan"),
+            &plan_body(),
+            Some("application/x-ndjson"),
+        )
+        .await
+        .text()
+        .await
+        .unwrap();
+    let mut members = BTreeSet::new();
+    for line in stream.lines() {
+        let event: Value = serde_json::from_str(line).unwrap();
+        let name = member_for(&doc, "PlanStreamEvent", &event);
+        conforms(&doc, &name, &event);
+        members.insert(name);
+    }
+    assert_eq!(
+        members,
+        BTreeSet::from(
+            ["PlanProgressEvent", "PlanGraspEvent", "PlanSummaryEvent"].map(String::from)
+        )
+    );
+    // Force-closure failures: each the member of FailureOut its kind names, with one message
+    // (a rank-deficient reason carries its own).
+    let body = json!({
+        "grasps": [{"contacts": [[0.0, 0.0, 0.01], [0.005, 0.0, 0.01]], "normals": [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]]}],
+        "settings": {"metrics": ["force_closure"]}
+    });
+    let text = s
+        .post_json(&format!("/v1/meshes/{id}/score"), &body, None)
+        .await
+        .text()
+        .await
+        .unwrap();
+    let score: Value = serde_json::from_str(&text).unwrap();
+    let failures = score["results"][0]["score"]["force_closure_detail"]["failures"]
+        .as_array()
+        .unwrap();
+    let kinds: BTreeSet<&str> = failures
+        .iter()
+        .map(|f| f["kind"].as_str().unwrap())
+        .collect();
+    assert!(kinds.contains("rank_deficient"), "{kinds:?}");
+    for f in failures {
+        conforms(&doc, &member_for(&doc, "FailureOut", f), f);
+    }
+    assert_eq!(
+        text.matches("\"message\"").count(),
+        failures.len(),
+        "{text}"
+    );
     let p = problem(s.get("/nowhere").await, 404).await;
     conforms(&doc, "Problem", &p);
     s.stop().await;

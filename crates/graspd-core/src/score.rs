@@ -500,15 +500,33 @@ pub struct ClosureOut {
     pub failures: Vec<FailureOut>,
 }
 
-/// A failure with its message.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+/// A failure with its message: serialised as the reason's fields (tagged by `kind`) and
+/// `message`, once (a `rank_deficient` reason carries its own, the same sentence). Its
+/// OpenAPI schema, one named schema per kind, is in `crate::schema`.
+#[derive(Debug, Clone, PartialEq)]
 pub struct FailureOut {
     /// Structured reason.
-    #[serde(flatten)]
     pub reason: ClosureFailure,
     /// A sentence.
     pub message: String,
+}
+
+impl Serialize for FailureOut {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        #[derive(Serialize)]
+        struct Flat<'a> {
+            #[serde(flatten)]
+            reason: &'a ClosureFailure,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            message: Option<&'a str>,
+        }
+        let own = matches!(self.reason, ClosureFailure::RankDeficient { .. });
+        Flat {
+            reason: &self.reason,
+            message: (!own).then_some(self.message.as_str()),
+        }
+        .serialize(serializer)
+    }
 }
 
 /// The scores of one grasp.

@@ -31,9 +31,8 @@ pub const PLANE_TOLERANCE: f64 = 1e-6;
 /// rounding never hides a touching contact.
 const SURFACE_MARGIN: f64 = 1e-9;
 
-/// Where the support plane (table) is.
+/// Where the support plane (table) is. (Its OpenAPI schema is in `crate::schema`.)
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
-#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum SupportPlaneSpec {
     /// The plane under the mesh's lowest point, normal = up (anti-gravity).
