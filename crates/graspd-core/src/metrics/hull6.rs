@@ -11,25 +11,57 @@
 //! centroid), which stays inside as the hull grows.
 
 use std::cmp::{Ordering, Reverse};
-use std::collections::{BinaryHeap, HashMap};
-use std::hash::{BuildHasherDefault, Hasher};
+use std::collections::BinaryHeap;
 
-/// A multiplicative hash of a ridge's four vertex indices (the stitching map's keys are
-/// small integers; SipHash's protection against chosen keys is not needed here).
-#[derive(Default)]
-struct RidgeHasher(u64);
+/// The stitching table of [`Hull::add`]: the new facets' ridges through the new point, keyed
+/// by their other four vertex indices (sorted), each key met exactly twice. Open addressing
+/// with linear probing over a power-of-two table whose slots carry the insertion's stamp, so
+/// it is emptied by bumping the stamp rather than by clearing; a key's second occurrence
+/// pairs it with the first and nothing is ever removed.
+#[derive(Debug, Clone, Default)]
+struct RidgeTable {
+    /// (stamp, key, facet, the facet's ridge index).
+    slots: Vec<(u32, [u32; 4], u32, u8)>,
+    stamp: u32,
+    /// Keys met once so far.
+    unpaired: usize,
+}
 
-impl Hasher for RidgeHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        for chunk in bytes.chunks(8) {
-            let mut b = [0u8; 8];
-            b[..chunk.len()].copy_from_slice(chunk);
-            self.0 =
-                (self.0.rotate_left(5) ^ u64::from_le_bytes(b)).wrapping_mul(0x517c_c1b7_2722_0a95);
+impl RidgeTable {
+    /// Empties the table for `n` keys.
+    fn reset(&mut self, n: usize) {
+        let size = (2 * n).next_power_of_two().max(64);
+        if self.slots.len() < size || self.stamp == u32::MAX {
+            self.slots = vec![(0, [0; 4], 0, 0); size];
+            self.stamp = 0;
         }
+        self.stamp += 1;
+        self.unpaired = 0;
     }
-    fn finish(&self) -> u64 {
-        self.0
+
+    /// Meets `key` on ridge `k` of facet `a`: the facet and ridge that met it before, if any.
+    fn meet(&mut self, key: [u32; 4], a: u32, k: u8) -> Option<(u32, u8)> {
+        let mask = self.slots.len() - 1;
+        let h = (u64::from(key[0]) | u64::from(key[1]) << 32)
+            .wrapping_mul(0x9e37_79b9_7f4a_7c15)
+            ^ (u64::from(key[2]) | u64::from(key[3]) << 32).wrapping_mul(0xc2b2_ae3d_27d4_eb4f);
+        let mut i = (h ^ (h >> 31)) as usize & mask;
+        loop {
+            let slot = &mut self.slots[i];
+            if slot.0 != self.stamp {
+                *slot = (self.stamp, key, a, k);
+                self.unpaired += 1;
+                return None;
+            }
+            if slot.1 == key {
+                // A third occurrence cannot happen on a closed horizon; if it did, the
+                // horizon would be left unpaired below and the insertion refused.
+                slot.1 = [u32::MAX; 4];
+                self.unpaired -= 1;
+                return Some((slot.2, slot.3));
+            }
+            i = (i + 1) & mask;
+        }
     }
 }
 
@@ -82,10 +114,10 @@ pub(crate) struct Hull {
     /// The facets the last [`Hull::add`] replaced.
     replaced: Vec<u32>,
     /// Scratch of [`Hull::add`], kept between calls: the walk's stack, the horizon (ridge,
-    /// the unseen facet across it, the seen one), the stitching map.
+    /// the unseen facet across it, the seen one), the stitching table.
     stack: Vec<u32>,
     horizon: Vec<([u32; 5], u32, u32)>,
-    open: HashMap<[u32; 4], (u32, u8), BuildHasherDefault<RidgeHasher>>,
+    open: RidgeTable,
 }
 
 /// The unit normal of the hyperplane through six points (None when they are affinely
@@ -206,7 +238,7 @@ impl Hull {
             replaced: Vec::new(),
             stack: Vec::new(),
             horizon: Vec::new(),
-            open: HashMap::default(),
+            open: RidgeTable::default(),
         };
         // Facet i drops vertex i; across its ridge opposite vertex k lies the facet dropping k.
         for drop in 0..7 {
@@ -320,7 +352,6 @@ impl Hull {
         stack.clear();
         visible.clear();
         horizon.clear();
-        open.clear();
         stack.push(seed);
         self.seen[seed as usize] = stamp;
         while let Some(f) = stack.pop() {
@@ -370,6 +401,7 @@ impl Hull {
         // Stitch: the new facets pair up across ridges holding `pi`, keyed by the other four
         // vertices (sorted, each key exactly twice).
         let end = self.facets.len() as u32;
+        open.reset(5 * (end - start) as usize);
         for a in start..end {
             for k in 0..5 {
                 let mut key = [0u32; 4];
@@ -381,18 +413,13 @@ impl Hull {
                     }
                 }
                 key.sort_unstable();
-                match open.remove(&key) {
-                    Some((b, kb)) => {
-                        self.facets[a as usize].nb[k] = b;
-                        self.facets[b as usize].nb[kb as usize] = a;
-                    }
-                    None => {
-                        open.insert(key, (a, k as u8));
-                    }
+                if let Some((b, kb)) = open.meet(key, a, k as u8) {
+                    self.facets[a as usize].nb[k] = b;
+                    self.facets[b as usize].nb[kb as usize] = a;
                 }
             }
         }
-        if !open.is_empty() {
+        if open.unpaired != 0 {
             self.facets.truncate(start as usize);
             return Err(HullError::Degenerate);
         }

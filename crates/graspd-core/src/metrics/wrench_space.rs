@@ -78,16 +78,19 @@ pub fn primitive_wrenches(map: &GraspMap, cone: &FrictionCone, torque_scaling: f
     let g = &map.matrix;
     let mut out = Vec::with_capacity(map.contacts * gens.len());
     for c in 0..map.contacts {
+        // The contact's columns of G, torque rows scaled, as plain arrays.
+        let cols: Vec<P6> = (0..dof)
+            .map(|k| {
+                let col = g.column(c * dof + k);
+                std::array::from_fn(|r| col[r] * if r < 3 { 1.0 } else { torque_scaling })
+            })
+            .collect();
         for gen in &gens {
             let mut w = [0.0; 6];
-            for (k, x) in gen.iter().enumerate() {
-                let col = c * dof + k;
-                for (r, wr) in w.iter_mut().enumerate() {
-                    *wr += g[(r, col)] * x;
+            for (col, x) in cols.iter().zip(gen.iter()) {
+                for (wr, gr) in w.iter_mut().zip(col) {
+                    *wr += gr * x;
                 }
-            }
-            for wr in &mut w[3..] {
-                *wr *= torque_scaling;
             }
             out.push(w);
         }
