@@ -22,8 +22,8 @@ pub struct Args {
     /// Grasps JSON: {"grasps": [{"contacts": [[x,y,z],[x,y,z]], "normals"?, "tip_pose"?, "opening"?}]}.
     #[arg(long)]
     grasps: PathBuf,
-    /// Comma-separated metrics (default: all but ferrari_canny_exact, which is computed only
-    /// when named: it can take seconds per grasp).
+    /// Comma-separated metrics (default: all but ferrari_canny_l1 and wrench_volume, which are
+    /// computed only when named).
     #[arg(long, value_delimiter = ',')]
     metrics: Option<Vec<Metric>>,
     #[command(flatten)]

@@ -110,8 +110,11 @@ fn score_box_grasps_json() {
     let expect = 0.25 * 9.81 * 5f64.sqrt();
     assert!((r[0]["gravity_resistance"].as_f64().unwrap() - expect).abs() < 1e-3);
     assert_eq!(r[1]["force_closure"], false);
-    // Exact Ferrari-Canny only when named (it can take seconds per grasp).
-    assert!(r[1].get("ferrari_canny_exact").is_none(), "{}", r[1]);
+    // Exact Ferrari-Canny is a default metric; the L1 epsilon and the volume only when named.
+    assert_eq!(r[1]["ferrari_canny_exact"], 0.0, "{}", r[1]);
+    assert!(r[0]["ferrari_canny_exact_detail"]["certified"].as_bool().unwrap(), "{}", r[0]);
+    assert!(r[1].get("ferrari_canny_l1").is_none(), "{}", r[1]);
+    assert!(r[1].get("wrench_volume").is_none(), "{}", r[1]);
     let exact = json_of(
         graspd()
             .args([

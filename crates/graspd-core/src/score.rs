@@ -67,13 +67,15 @@ impl Metric {
         Metric::LiftProbability,
     ];
 
-    /// The metrics computed when a request names none: every metric but exact Ferrari-Canny
-    /// (about 1 ms per grasp, just over its 1 ms target), the L1 epsilon and the wrench volume
-    /// (tens of ms), which are computed only when asked for by name (BENCHMARKS.md).
-    pub const DEFAULT: [Metric; 5] = [
+    /// The metrics computed when a request names none: every metric but the L1 epsilon and the
+    /// wrench volume (tens of ms), which are computed only when asked for by name; exact
+    /// Ferrari-Canny is in it since it met its 1 ms target (a median of about 0.6 ms per
+    /// grasp on the reference grasps, BENCHMARKS.md).
+    pub const DEFAULT: [Metric; 6] = [
         Metric::ForceClosure,
         Metric::GravityResistance,
         Metric::FerrariCanny,
+        Metric::FerrariCannyExact,
         Metric::RobustForceClosure,
         Metric::LiftProbability,
     ];
