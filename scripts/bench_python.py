@@ -107,8 +107,10 @@ def main():
             per_grasp_batch.append((t, len(items)))
             for k, (i, _) in enumerate(items):
                 per_call.append(timed(lambda: graspd.score(mesh, c[k], [m], normals=n[k : k + 1], **SETTINGS), a.budget / 4))
+                # The core's own seconds (its timing_s, setup included), one grasp alone.
+                [one] = graspd.score(mesh, c[k], [m], normals=n[k : k + 1], **SETTINGS)
+                core.setdefault(m, []).append(sum(one.timing_s.values()))
             for (i, _), s in zip(items, graspd.score(mesh, c, [m], normals=n, **SETTINGS)):
-                core.setdefault(m, []).append(sum(s.timing_s.values()))
                 values.setdefault(i, {})[m] = s.raw.get(m) if m != "gravity_resistance" else {
                     "sum": s.gravity_resistance, "norm": s.raw["gravity"]["norm"]}
         batch[m] = sum(t for t, _ in per_grasp_batch) / sum(k for _, k in per_grasp_batch)
@@ -116,7 +118,7 @@ def main():
     raw["score_batch_s_per_grasp"] = batch
     raw["score_single_s"] = single
     raw["values"] = values
-    raw["core_timing_s"] = {m: statistics.mean(v) for m, v in core.items()}
+    raw["core_timing_s"] = {m: statistics.median(v) for m, v in core.items()}
 
     out("| metric (one per call) | graspd, each object's grasps in one call (per grasp) | graspd, one grasp per call | of which the core's own (`timing_s`) | baseline (`score`, mean per grasp) | speed-up (baseline / graspd, one grasp per call) |")
     out("|---|---|---|---|---|---|")

@@ -69,6 +69,9 @@ def fill(msg: Message, d: Mapping[str, Any], path: str = "") -> Message:
     desc: Descriptor = msg.DESCRIPTOR
     for key, value in d.items():
         if value is None:
+            # The JSON null of "no grip force limit" is its own proto field.
+            if key == "grip_force_limit" and "no_grip_force_limit" in desc.fields_by_name:
+                msg.no_grip_force_limit = True
             continue
         fpath = f"{path}.{key}" if path else key
         f = desc.fields_by_name.get(key)

@@ -31,7 +31,7 @@ class Mesh:
         """The mesh's name, if any."""
 
 def score(mesh: Mesh, request_json: str) -> str:
-    """{"grasps": [GraspSpec], "settings": ScoreSettings} -> {"results": [...], "settings": ...}."""
+    """{"grasps": [GraspSpec], "settings": ScoreSettings} -> {"results": [GraspScore or {"index", "error"}]}."""
 
 def plan(mesh: Mesh, request_json: str, on_event: Optional[Callable[[str], object]] = None) -> str:
     """PlanRequest JSON -> PlanResult JSON; on_event gets each event's JSON."""

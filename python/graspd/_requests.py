@@ -22,7 +22,8 @@ grasps (their tip pose and opening)."""
 
 
 def jsonable(v: Any) -> Any:
-    """``v`` with numpy arrays and scalars, enums and tuples turned into JSON values."""
+    """``v`` with numpy arrays and scalars, enums and tuples turned into JSON values (``None``
+    kept: in a nested settings dict it is the JSON null, e.g. no ``grip_force_limit``)."""
     if isinstance(v, Enum):
         return v.value
     if isinstance(v, np.ndarray):
@@ -30,15 +31,28 @@ def jsonable(v: Any) -> Any:
     if isinstance(v, np.generic):
         return v.item()
     if isinstance(v, Mapping):
-        return {str(k): jsonable(x) for k, x in v.items() if x is not None}
+        return {str(k): jsonable(x) for k, x in v.items()}
     if isinstance(v, (list, tuple)):
         return [jsonable(x) for x in v]
     return v
 
 
+def _default(v: Any) -> Any:
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, Enum):
+        return v.value
+    if isinstance(v, Mapping):
+        return dict(v)
+    raise TypeError(f"{type(v).__name__} is not JSON serialisable")
+
+
 def dumps(v: Any) -> str:
-    # allow_nan: an infinite value goes to the core as a JSON number it refuses by name.
-    return json.dumps(jsonable(v), allow_nan=True)
+    """The JSON of a request (numpy values and enums as JSON values). An infinite or NaN
+    number goes out as such and the core refuses it by name."""
+    return json.dumps(v, default=_default, allow_nan=True)
 
 
 def grasp_specs(
@@ -98,7 +112,7 @@ def _openings(openings: Any, k: int) -> List[float]:
 
 def _one_spec(g: Any, i: int) -> Dict[str, Any]:
     if isinstance(g, Mapping):
-        return jsonable(g)
+        return dict(g)
     tip_pose = getattr(g, "tip_pose", None)
     if tip_pose is not None:
         spec: Dict[str, Any] = {"tip_pose": np.asarray(tip_pose, dtype=np.float64).tolist()}
@@ -123,7 +137,7 @@ def score_request(
     s.update({k: v for k, v in settings_kw.items() if v is not None})
     if metrics is not None:
         s["metrics"] = [str(m.value if isinstance(m, Enum) else m) for m in metrics]
-    return {"grasps": grasp_specs(grasps, normals, openings), "settings": jsonable(s)}
+    return {"grasps": grasp_specs(grasps, normals, openings), "settings": s}
 
 
 def plan_request(gripper: Any, fields: Mapping[str, Any]) -> Dict[str, Any]:
@@ -132,4 +146,4 @@ def plan_request(gripper: Any, fields: Mapping[str, Any]) -> Dict[str, Any]:
     req: Dict[str, Any] = {k: v for k, v in fields.items() if v is not None}
     if gripper is not None:
         req["gripper"] = gripper
-    return jsonable(req)
+    return req

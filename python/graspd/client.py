@@ -19,7 +19,7 @@ from typing import Any, Dict, Iterable, Iterator, List, Mapping, Optional, Seque
 import grpc
 
 from . import _convert
-from ._requests import GraspsLike, plan_request, score_request
+from ._requests import GraspsLike, jsonable, plan_request, score_request
 from .errors import GraspdError, Overloaded, error_for
 from .types import GraspScore, MeshInfo, MeshReport, Metric, Plan, PlannedGrasp, PlanProgress
 from .v1 import graspd_pb2 as pb
@@ -303,7 +303,7 @@ class Client:
     ) -> ScoreStream:
         """Scores grasps on a stored mesh (arguments as :func:`graspd.score`); returns the
         stream of results as they finish (``.result()`` for all of them in order)."""
-        req = score_request(grasps, metrics, normals, openings, settings, settings_kw)
+        req = jsonable(score_request(grasps, metrics, normals, openings, settings, settings_kw))
         msg = pb.ScoreGraspsRequest(mesh_id=_mesh_id(mesh))
         for i, g in enumerate(req["grasps"]):
             _convert.fill(msg.grasps.add(), g, f"grasps[{i}]")
@@ -325,6 +325,6 @@ class Client:
     ) -> PlanStream:
         """Plans grasps on a stored mesh (arguments as :func:`graspd.plan`); returns the
         stream of events (``.result()`` for the :class:`~graspd.types.Plan`)."""
-        req = plan_request(gripper, dict(fields, top=top, candidates=candidates, seed=seed, metric=metric))
+        req = jsonable(plan_request(gripper, dict(fields, top=top, candidates=candidates, seed=seed, metric=metric)))
         msg = _convert.fill(pb.PlanGraspsRequest(mesh_id=_mesh_id(mesh)), req)
         return PlanStream(self._stub.PlanGrasps(msg, timeout=self._t(timeout), metadata=self._metadata))

@@ -331,8 +331,8 @@ struct ItemError {
 }
 
 /// Scores grasps on `mesh`: `request_json` is `{"grasps": [GraspSpec...], "settings":
-/// ScoreSettings}`; returns `{"results": [...], "settings": ...}` with one result per grasp in
-/// request order, each grasp scored with `settings.seed` (as the service does), in parallel.
+/// ScoreSettings}`; returns `{"results": [...]}` with one result per grasp in request order,
+/// each grasp scored with `settings.seed` (as the service does), in parallel.
 #[pyfunction]
 fn score(py: Python<'_>, mesh: &PyMesh, request_json: &str) -> PyResult<String> {
     let req: ScoreRequest = parse(request_json, "")?;
@@ -364,7 +364,7 @@ fn score(py: Python<'_>, mesh: &PyMesh, request_json: &str) -> PyResult<String> 
                 },
             )
             .collect();
-        to_json(&serde_json::json!({ "results": results, "settings": req.settings }))
+        to_json(&serde_json::json!({ "results": results }))
     })?;
     Ok(out)
 }

@@ -92,6 +92,14 @@ def test_the_same_scores_as_in_process(client, pawn):
         assert r.normals_from == g.normals_from == "mesh"
 
 
+def test_no_grip_force_limit_over_grpc(client):
+    side = [[[-0.025, 0, 0.03], [0.025, 0, 0.03]]]
+    box = "526471380e52a220bb69fdbc4ad16664"  # meshes/box.stl, preloaded
+    [limited] = client.score(box, side, ["gravity_resistance"]).result()
+    [free] = client.score(box, side, ["gravity_resistance"], settings={"grip_force_limit": None}).result()
+    assert limited.raw["gravity"]["holds"] is True and free.raw["gravity"].get("holds") is None
+
+
 def test_score_stream_item_errors(client):
     grasps = np.array([[[-0.02, 0, 0.05], [0.02, 0, 0.05]], [[0, 0, 0.05], [0, 0, 0.05]]])
     items = list(client.score(PAWN_ID, grasps, metrics=["force_closure"]))

@@ -87,3 +87,11 @@ def test_planned_grasps_can_be_scored_again(pawn_path):
     for s, g in zip(scores, plan.grasps):
         np.testing.assert_allclose(s.tip_pose, g.tip_pose)
         assert s.collision is not None and s.collision["collides"] is False
+
+
+def test_no_grip_force_limit_is_json_null(box):
+    [limited] = graspd.score(box, [SIDE], ["gravity_resistance"])
+    [free] = graspd.score(box, [SIDE], ["gravity_resistance"], settings={"grip_force_limit": None})
+    assert limited.raw["gravity"]["holds"] is True
+    assert free.raw["gravity"].get("holds") is None
+    assert free.gravity_resistance == limited.gravity_resistance
