@@ -219,29 +219,34 @@ impl PlanarPath {
         let residual = (rank < 6).then(|| DMatrix::identity(6, 6) - g * &pinv);
         // Rows of the block-diagonal unit cone inequalities A, mapped to the polygon:
         // normals A N and offsets -A G⁺.
-        let local = cone.pyramid_halfspaces();
         let dof = map.model.dof();
-        let mut normals = Vec::with_capacity(map.contacts * local.len());
-        let mut offsets = Vec::with_capacity(map.contacts * local.len());
-        for i in 0..map.contacts {
-            for c in &local {
-                let inv = 1.0 / c.iter().map(|v| v * v).sum::<f64>().sqrt();
-                let mut an = [0.0f64; 2];
-                let mut m = [0.0f64; 6];
-                for (k, ck) in c.iter().enumerate() {
-                    let col = i * dof + k;
-                    let a = ck * inv;
-                    for (z, slot) in an.iter_mut().enumerate().take(nullity) {
-                        *slot += a * null[(col, z)];
+        let null_rows: Vec<[f64; 2]> = (0..n)
+            .map(|r| std::array::from_fn(|z| if z < nullity { null[(r, z)] } else { 0.0 }))
+            .collect();
+        let (normals, offsets) = UNIT_HALFSPACES.with(|cache| {
+            let mut cache = cache.borrow_mut();
+            let local = unit_halfspaces(&mut cache, cone);
+            let mut normals = Vec::with_capacity(map.contacts * local.len());
+            let mut offsets = Vec::with_capacity(map.contacts * local.len());
+            for i in 0..map.contacts {
+                let cols = i * dof..(i + 1) * dof;
+                let (nr, pr) = (&null_rows[cols.clone()], &pinv_rows[cols]);
+                for a in local {
+                    let mut an = [0.0f64; 2];
+                    let mut m = [0.0f64; 6];
+                    for ((ak, nk), pk) in a.iter().zip(nr).zip(pr) {
+                        an[0] += ak * nk[0];
+                        an[1] += ak * nk[1];
+                        for (slot, p) in m.iter_mut().zip(pk) {
+                            *slot -= ak * p;
+                        }
                     }
-                    for (slot, p) in m.iter_mut().zip(&pinv_rows[col]) {
-                        *slot -= a * p;
-                    }
+                    normals.push(an);
+                    offsets.push(m);
                 }
-                normals.push(an);
-                offsets.push(m);
             }
-        }
+            (normals, offsets)
+        });
         Some(Self {
             pinv_rows,
             pinv,
@@ -300,6 +305,40 @@ impl PlanarPath {
 thread_local! {
     /// Per-thread buffer for the polygon offsets (no allocation on the hot path).
     static SCRATCH: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+    /// Per-thread: the last cone's unit inequality rows ([`unit_halfspaces`]); a grasp's
+    /// Monte Carlo samples and a plan's candidates share one cone.
+    static UNIT_HALFSPACES: std::cell::RefCell<Option<(FrictionCone, Vec<Vec<f64>>)>> =
+        const { std::cell::RefCell::new(None) };
+}
+
+/// The cone's inequality rows ([`FrictionCone::pyramid_halfspaces`]) scaled to unit length,
+/// from `cache` when it holds the same cone (compared field by field, so bit-identical).
+fn unit_halfspaces<'a>(
+    cache: &'a mut Option<(FrictionCone, Vec<Vec<f64>>)>,
+    cone: &FrictionCone,
+) -> &'a [Vec<f64>] {
+    let stale = !matches!(cache, Some((c, _)) if same_cone(c, cone));
+    if stale {
+        let rows = cone
+            .pyramid_halfspaces()
+            .into_iter()
+            .map(|c| {
+                let inv = 1.0 / c.iter().map(|v| v * v).sum::<f64>().sqrt();
+                c.iter().map(|v| v * inv).collect()
+            })
+            .collect();
+        *cache = Some((*cone, rows));
+    }
+    cache.as_ref().map_or(&[], |(_, rows)| rows.as_slice())
+}
+
+/// Whether two cones are the same bit for bit (so a cached computation is exact).
+fn same_cone(a: &FrictionCone, b: &FrictionCone) -> bool {
+    a.mu.to_bits() == b.mu.to_bits()
+        && a.gamma.to_bits() == b.gamma.to_bits()
+        && a.num_facets == b.num_facets
+        && a.kind == b.kind
+        && a.model == b.model
 }
 
 #[inline]
