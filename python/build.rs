@@ -29,7 +29,10 @@ fn main() {
     println!("cargo:rerun-if-changed={}", proto_dir.join(PROTO).display());
     // A stub deleted from the package source is generated again (a missing file is always
     // out of date to cargo).
-    println!("cargo:rerun-if-changed=graspd/v1/graspd_pb2.py");
+    println!(
+        "cargo:rerun-if-changed={}",
+        package_dir(&here).join("v1/graspd_pb2.py").display()
+    );
     // maturin (and setuptools-rust) set it for an extension-module build.
     println!("cargo:rerun-if-env-changed=PYO3_BUILD_EXTENSION_MODULE");
     let under_maturin = env::var_os("PYO3_BUILD_EXTENSION_MODULE").is_some();
@@ -86,7 +89,7 @@ fn generate(here: &Path, proto_dir: &Path) -> Result<(), String> {
         }
         write_if_changed(&copy, &text)?;
     }
-    let dest = here.join("graspd/v1");
+    let dest = package_dir(here).join("v1");
     fs::create_dir_all(&dest).map_err(|e| format!("{}: {e}", dest.display()))?;
     let init = "\"\"\"The gRPC stubs of proto/graspd/v1/graspd.proto, generated at build time by grpcio-tools.\"\"\"\n";
     write_if_changed(&dest.join("__init__.py"), init.as_bytes())?;
@@ -96,6 +99,18 @@ fn generate(here: &Path, proto_dir: &Path) -> Result<(), String> {
         write_if_changed(&dest.join(name), &bytes)?;
     }
     Ok(())
+}
+
+/// The Python package's source directory: `graspd/` beside this file, or, in an sdist (where
+/// maturin puts pyproject.toml and the package at the top and this crate under python/), the
+/// one above it.
+fn package_dir(here: &Path) -> PathBuf {
+    let beside = here.join("graspd");
+    let above = here.join("../graspd");
+    if !beside.join("__init__.py").is_file() && above.join("__init__.py").is_file() {
+        return above;
+    }
+    beside
 }
 
 /// Writes `bytes` to `path` unless it already holds them (its mtime then stays).
