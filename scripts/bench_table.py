@@ -30,7 +30,9 @@ TARGETS = [
     ("gravity resistance including setup (grasp map + ForceProblem::new)", "setup_gravity_resistance", "all",
      10e-6, "gravity_resistance", "informational: the baseline's call builds its QP each time"),
     ("sampled Ferrari-Canny, N = 1000", "ferrari_canny", "all", 2e-3, "ferrari_canny", None),
-    ("exact Ferrari-Canny (tol 1e-3)", "ferrari_canny_exact", "all", 100e-6, "ferrari_canny",
+    # Issue 12 set exact Ferrari-Canny's target at 1 ms as the median over the ten grasps
+    # (BENCHMARKS.md, "Exact wrench-space metrics"); this table checks the mean against it.
+    ("exact Ferrari-Canny (tol 1e-3)", "ferrari_canny_exact", "all", 1e-3, "ferrari_canny",
      "baseline has no exact Ferrari-Canny: ratio to its sampled N = 1000"),
     ("robust force closure N = 1000, contacts mode, pawn", "robust_force_closure", "pawn", 1e-3,
      "robust_force_closure", None),
