@@ -59,12 +59,25 @@ def graspd_bin() -> str:
 def server(graspd_bin: str) -> Iterator[str]:
     """A graspd server on free loopback ports with a temporary store (the sample meshes
     preloaded): its gRPC address. Stopped with SIGTERM at the end, which must succeed."""
+    yield from _serve(graspd_bin, [])
+
+
+API_KEY = "pytest-key-0123"
+
+
+@pytest.fixture(scope="module")
+def keyed_server(graspd_bin: str) -> Iterator[str]:
+    """A server that demands ``Authorization: Bearer API_KEY`` (``--api-key``)."""
+    yield from _serve(graspd_bin, ["--api-key", API_KEY])
+
+
+def _serve(graspd_bin: str, extra: list) -> Iterator[str]:
     store = tempfile.mkdtemp(prefix="graspd-pytest-")
     out = open(os.path.join(store, "server.out"), "w+")
     err = open(os.path.join(store, "server.err"), "w+")
     proc = subprocess.Popen(
         [graspd_bin, "serve", "--grpc-addr", "127.0.0.1:0", "--http-addr", "127.0.0.1:0", "--store",
-         os.path.join(store, "data"), "--preload", str(MESHES)],
+         os.path.join(store, "data"), "--preload", str(MESHES), *extra],
         stdout=out, stderr=err, cwd=str(REPO),
     )
     try:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import graspd
-from conftest import strip_timings
+from conftest import API_KEY, strip_timings
 
 PAWN_ID = "32408f580a44e83d34fdd0e4783b1c1c"  # meshes/pawn.obj in metres, preloaded
 
@@ -137,3 +137,16 @@ def test_unreachable_server_is_unavailable():
     with graspd.Client("127.0.0.1:1", timeout=5) as c:
         with pytest.raises(graspd.Unavailable):
             c.list()
+
+
+def test_api_key(keyed_server):
+    with graspd.Client(keyed_server, timeout=30) as anonymous:
+        with pytest.raises(graspd.Unauthenticated) as e:
+            anonymous.list()
+        assert e.value.kind == "unauthenticated"
+    with graspd.Client(keyed_server, api_key="wrong", timeout=30) as wrong:
+        with pytest.raises(graspd.Unauthenticated):
+            wrong.get(PAWN_ID)
+    with graspd.Client(keyed_server, api_key=API_KEY, timeout=30) as c:
+        assert PAWN_ID in [m.id for m in c.list()]
+        assert len(c.plan(PAWN_ID, candidates=50, top=1).result()) == 1
