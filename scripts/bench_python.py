@@ -8,7 +8,7 @@ Run by scripts/bench-python with the package's virtualenv (it passes the baselin
                     [--baseline-plan NAME=PLAN.json ...] [--budget S] [--plans N] [--out RAW.json]
 
 Scoring: the ten reference grasps (their contacts and normals) on their own meshes with the
-baseline's settings (mu 0.5, gamma 0.1, a 64-edge pyramid, soft fingers, 0.25 kg, gravity at
+baseline's settings (mu 0.5, gamma 0.1, a 64-edge pyramid, soft fingers, 0.25 kg, g 9.8, gravity at
 the object origin, N = 1000, sigma 5 mm, seed 0), one metric per call: graspd.score on each
 object's grasps at once (rayon over the grasps) and on one grasp per call, as seconds per grasp
 (medians of repeated calls, time.perf_counter); the baseline's are its `score` run's mean
@@ -34,7 +34,7 @@ import numpy as np
 import graspd
 
 METRICS = ["gravity_resistance", "ferrari_canny", "robust_force_closure", "force_closure"]
-SETTINGS = dict(mu=0.5, gamma=0.1, num_facets=64, mass=0.25, frame="origin", samples=1000, sigma=0.005, seed=0)
+SETTINGS = dict(mu=0.5, gamma=0.1, num_facets=64, mass=0.25, g=9.8, frame="origin", samples=1000, sigma=0.005, seed=0)
 
 
 def timed(f, budget, min_reps=3, max_reps=10000):
