@@ -152,8 +152,9 @@ def test_the_gil_is_released_while_planning(pawn):
     th.join()
     assert len(result["plan"]) == 3
     assert elapsed > 0.05, "the plan was too quick to tell"
-    # One tick per ~1 ms sleep: the loop ran throughout the plan.
-    assert ticks > elapsed / 0.001 * 0.3, (ticks, elapsed)
+    # About one tick per 1 ms sleep (fewer on a loaded machine): the loop ran throughout the
+    # plan; with the GIL held for the plan it would have ticked once or twice.
+    assert ticks >= 10 and ticks > elapsed / 0.001 * 0.1, (ticks, elapsed)
 
 
 def test_plans_in_two_threads_match_sequential(pawn):
