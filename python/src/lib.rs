@@ -332,7 +332,7 @@ struct ItemError {
 
 /// Scores grasps on `mesh`: `request_json` is `{"grasps": [GraspSpec...], "settings":
 /// ScoreSettings}`; returns `{"results": [...]}` with one result per grasp in request order,
-/// each grasp scored with `settings.seed` (as the service does), in parallel.
+/// grasp i scored with seed `settings.seed + i` (`score_spec`, as every door), in parallel.
 #[pyfunction]
 fn score(py: Python<'_>, mesh: &PyMesh, request_json: &str) -> PyResult<String> {
     let req: ScoreRequest = parse(request_json, "")?;

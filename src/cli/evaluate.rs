@@ -250,9 +250,7 @@ fn score_rows(
             }
             let mesh = &meshes[&paths[i]];
             let run = |s: &ScoreSettings| {
-                let mut s = s.clone();
-                s.seed = s.seed.wrapping_add(i as u64);
-                score_spec(mesh, &g.spec, i, &s).map_err(|e| format!("grasp {i}: {e}"))
+                score_spec(mesh, &g.spec, i, s).map_err(|e| format!("grasp {i}: {e}"))
             };
             let (m, c, p) = (
                 run(&settings.main)?,

@@ -138,9 +138,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
                     error: ItemError::grasp(i, ErrorKind::InvalidArgument, e),
                 };
             };
-            let mut s = settings.clone();
-            s.seed = settings.seed.wrapping_add(i as u64);
-            match score_spec(&meshes[path], &g.spec, i, &s) {
+            match score_spec(&meshes[path], &g.spec, i, &settings) {
                 Ok(r) => Outcome::Scored(Box::new(r)),
                 Err(e) => Outcome::Failed {
                     index: i,

@@ -515,6 +515,42 @@ async fn score_json_and_ndjson_match_the_library() {
         );
         assert!(results[i].get("error").is_none());
     }
+    // So does the command line (every door seeds grasp i with seed + i): the first three
+    // grasps (the fourth is refused by the CLI's file reader as by the server).
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("grasps.json");
+    let three: Vec<Value> = box_grasps().as_array().unwrap()[..3].to_vec();
+    std::fs::write(&file, json!({"grasps": three}).to_string()).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_graspd"))
+        .args([
+            "score",
+            "--json",
+            "--samples",
+            "200",
+            "--seed",
+            "7",
+            "--metrics",
+        ])
+        .arg("force_closure,gravity_resistance,ferrari_canny,robust_force_closure")
+        .arg("--mesh")
+        .arg(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("meshes/box.obj"))
+        .arg("--grasps")
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let cli: Value = serde_json::from_slice(&out.stdout).unwrap();
+    for i in 0..3 {
+        assert_eq!(
+            untimed(cli["results"][i].clone()),
+            untimed(results[i]["score"].clone()),
+            "grasp {i}: the CLI and the server differ"
+        );
+    }
     // Antipodal contacts on the box are in force closure.
     for i in [0, 1] {
         assert_eq!(results[i]["score"]["force_closure"], true, "grasp {i}");

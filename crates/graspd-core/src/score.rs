@@ -308,6 +308,17 @@ impl ScoreSettings {
         }
     }
 
+    /// The settings of grasp `index` of a batch: its Monte Carlo seed is `seed + index`
+    /// (wrapping), so the grasps of one request draw independent streams and a grasp's
+    /// result does not depend on the batch's size or order of completion. Every door
+    /// (CLI, REST, gRPC, Python) scores a batch through [`score_spec`], which applies it.
+    pub fn for_grasp(&self, index: usize) -> ScoreSettings {
+        ScoreSettings {
+            seed: self.seed.wrapping_add(index as u64),
+            ..self.clone()
+        }
+    }
+
     /// The gripper whose pads close tip poses and whose grasps lift probability judges: the
     /// settings' `gripper`, or the report's `sawyer` when none is given.
     pub fn pad_gripper(&self) -> Gripper {
@@ -645,8 +656,9 @@ impl GraspScore {
 
 /// Resolves `spec` on `mesh` and scores it: the grasp as given (contacts, contacts and
 /// normals, or a tip pose whose fingers close on the mesh from `opening`, default
-/// `s.default_opening`), then the metrics `s.metrics` of [`score_grasp`]. `index` is copied
-/// into the result (its place in a batch).
+/// `s.default_opening`), then the metrics `s.metrics` of [`score_grasp`]. `index` is the
+/// grasp's place in a batch: copied into the result, and added to the Monte Carlo seed
+/// ([`ScoreSettings::for_grasp`]).
 ///
 /// # Errors
 /// A [`GraspError`] when the grasp cannot be resolved (neither contacts nor a tip pose, not
@@ -721,6 +733,7 @@ pub fn score_spec_until(
     stop: &AtomicBool,
 ) -> Result<GraspScore, GraspError> {
     let grasp = spec.resolve(mesh, s.default_opening, &s.pad_gripper())?;
+    let s = &s.for_grasp(index);
     Ok(score_grasp_until(
         mesh,
         &grasp,
