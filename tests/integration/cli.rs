@@ -112,7 +112,13 @@ fn score_box_grasps_json() {
     assert_eq!(r[1]["force_closure"], false);
     // Exact Ferrari-Canny is a default metric; the L1 epsilon and the volume only when named.
     assert_eq!(r[1]["ferrari_canny_exact"], 0.0, "{}", r[1]);
-    assert!(r[0]["ferrari_canny_exact_detail"]["certified"].as_bool().unwrap(), "{}", r[0]);
+    assert!(
+        r[0]["ferrari_canny_exact_detail"]["certified"]
+            .as_bool()
+            .unwrap(),
+        "{}",
+        r[0]
+    );
     assert!(r[1].get("ferrari_canny_l1").is_none(), "{}", r[1]);
     assert!(r[1].get("wrench_volume").is_none(), "{}", r[1]);
     let exact = json_of(

@@ -42,8 +42,7 @@ impl RidgeTable {
     /// Meets `key` on ridge `k` of facet `a`: the facet and ridge that met it before, if any.
     fn meet(&mut self, key: [u32; 4], a: u32, k: u8) -> Option<(u32, u8)> {
         let mask = self.slots.len() - 1;
-        let h = (u64::from(key[0]) | u64::from(key[1]) << 32)
-            .wrapping_mul(0x9e37_79b9_7f4a_7c15)
+        let h = (u64::from(key[0]) | u64::from(key[1]) << 32).wrapping_mul(0x9e37_79b9_7f4a_7c15)
             ^ (u64::from(key[2]) | u64::from(key[3]) << 32).wrapping_mul(0xc2b2_ae3d_27d4_eb4f);
         let mut i = (h ^ (h >> 31)) as usize & mask;
         loop {

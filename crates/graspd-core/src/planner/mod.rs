@@ -650,8 +650,7 @@ impl Planning<'_> {
                 &-up,
                 s.lift_params(mesh, &req.gripper).grip_force,
             );
-            let mut planned =
-                PlannedGrasp::new(0, i, final_score, &grasp, approach, scored, robot);
+            let mut planned = PlannedGrasp::new(0, i, final_score, &grasp, approach, scored, robot);
             planned.failed_checks = failed;
             planned.pad_faces = faces;
             planned.gripper_boxes = req
