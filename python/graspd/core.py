@@ -143,8 +143,8 @@ def score(
     ``frame``, ``samples``, ``sigma`` (m), ``rotation_sigma`` (rad), ``rfc_mode``, ``seed``,
     ``exact_tolerance``, ``torque_scaling`` (1/m), ``grip_force_limit`` (N),
     ``default_opening`` (m), ``gripper``, ``standoff`` (m), ``approach_d_theta`` (rad),
-    ``support_plane``, ``lift`` (dict). Every grasp is scored with ``seed``, as the server
-    does.
+    ``support_plane``, ``lift`` (dict). Grasp ``i`` draws its Monte Carlo samples with seed
+    ``seed + i``, as on every door (CLI, REST, gRPC).
 
     A grasp that cannot be resolved raises :class:`~graspd.errors.InvalidArgument` (field
     ``grasps[i]...``); with ``on_error="return"`` its place holds that exception instead and

@@ -67,14 +67,16 @@ def test_batch_in_order_with_a_bad_grasp(box):
     assert out[0].force_closure and out[2].force_closure
 
 
-def test_seeded_monte_carlo_is_repeatable_and_the_same_per_grasp(box):
-    kw = dict(metrics=["robust_force_closure", "ferrari_canny"], samples=300, seed=7)
-    a = graspd.score(box, np.array([SIDE, SIDE]), **kw)
-    b = graspd.score(box, np.array([SIDE]), **kw)
+def test_seeded_monte_carlo_is_repeatable_and_seeded_per_grasp(box):
+    kw = dict(metrics=["robust_force_closure", "ferrari_canny"], samples=300)
+    a = graspd.score(box, np.array([SIDE, SIDE]), seed=7, **kw)
+    b = graspd.score(box, np.array([SIDE]), seed=7, **kw)
+    c = graspd.score(box, np.array([SIDE]), seed=8, **kw)
     assert 0.0 < a[0].robust_force_closure <= 1.0
-    # Every grasp is scored with the settings' seed (as the server does): the same grasp
-    # scores the same wherever it is in the batch.
-    assert a[0].robust_force_closure == a[1].robust_force_closure == b[0].robust_force_closure
+    # Grasp i of a batch draws with seed + i (as on every door): the same grasp at the same
+    # place scores the same, and the second grasp of a batch as a lone grasp with seed + 1.
+    assert a[0].robust_force_closure == b[0].robust_force_closure
+    assert a[1].robust_force_closure == c[0].robust_force_closure
     assert a[0].ferrari_canny == b[0].ferrari_canny
     assert a[0].raw["robust_force_closure"]["samples"] == 300
 
