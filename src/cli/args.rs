@@ -152,7 +152,7 @@ pub struct LiftArgs {
     /// Lift probability: shake angular acceleration about each gripper axis (rad/s^2).
     #[arg(long, default_value_t = LiftParams::SHAKE_ANGULAR_ACCELERATION)]
     pub shake_angular_acceleration: f64,
-    /// Lift probability: smallest torsion lever and pad-edge margin of a pad's contact (m).
+    /// Lift probability: soft contact radius of a pad, the least distance of a contact to the pad's border (m).
     #[arg(long, default_value_t = LiftParams::SOFT_RADIUS)]
     pub soft_radius: f64,
 }

@@ -213,7 +213,8 @@ pub struct LiftSettings {
     pub shake_acceleration: f64,
     /// Angular acceleration of the shake about each gripper axis (rad/s²; default 20).
     pub shake_angular_acceleration: f64,
-    /// Smallest torsion lever and pad-edge margin of a pad's contact (m; default 0.002).
+    /// Soft contact radius of a pad: the least distance of a holding contact to the pad's
+    /// border (m; default 0.002).
     pub soft_radius: f64,
 }
 

@@ -151,8 +151,9 @@ impl PadClosure {
 ///
 /// # Errors
 /// [`PoseError::Opening`] for an opening that is not positive and finite;
-/// [`PoseError::Inside`] when a finger already overlaps the surface at the opening, or first
-/// meets a face from behind (open wider); [`PoseError::Missed`] when a finger reaches
+/// [`PoseError::Inside`] when a finger already overlaps the surface at the opening by more
+/// than [`PATCH_TOLERANCE`] (within it, the pad's compliance: the pad touches from the start,
+/// with a travel of minus the overlap), or first meets a face from behind (open wider); [`PoseError::Missed`] when a finger reaches
 /// `min_opening` without touching anything.
 pub fn close_pads(
     mesh: &Mesh,
@@ -170,7 +171,7 @@ pub fn close_pads(
         let hit = sweep
             .first_touch(mesh)
             .ok_or(PoseError::Missed { finger, opening })?;
-        if hit.s < 0.0 || hit.from_behind {
+        if hit.s < -PATCH_TOLERANCE || hit.from_behind {
             return Err(PoseError::Inside { finger });
         }
         let travel = hit.s;
@@ -312,7 +313,7 @@ fn closed_width_below(
         let rest = if finger == 0 { travel_max } else { 0.0 };
         let sweep = Sweep::new(tip_pose, b, finger, opening, travel_max);
         let hit = sweep.first_touch_beyond(mesh, need - rest)?;
-        if hit.s < 0.0 || hit.from_behind {
+        if hit.s < -PATCH_TOLERANCE || hit.from_behind {
             return None;
         }
         width -= hit.s;
@@ -1170,6 +1171,23 @@ mod tests {
         assert!(matches!(
             close_pads(&m, &g, &p, f64::NAN),
             Err(PoseError::Opening(_))
+        ));
+        // Within the pads' compliance of the 5 cm faces (0.2 mm in on each side) the pads
+        // touch from the start, with a travel of minus the overlap; beyond it (0.6 mm) they
+        // start inside.
+        let c = close_pads(&m, &g, &p, 0.0496).unwrap();
+        for pad in &c.pads {
+            assert!((pad.travel + 0.0002).abs() < 1e-9, "{}", pad.travel);
+            assert!(pad.patch.face_on);
+        }
+        assert!(
+            (c.closed_opening - 0.05).abs() < 1e-9,
+            "{}",
+            c.closed_opening
+        );
+        assert!(matches!(
+            close_pads(&m, &g, &p, 0.0488),
+            Err(PoseError::Inside { .. })
         ));
     }
 

@@ -6,7 +6,7 @@
 //! succeeds when, at the perturbed pose:
 //!
 //! 1. the open gripper (fingers at the grasp's opening, palm) is free of the mesh and the
-//!    support plane;
+//!    support plane, but for grazes within the pads' compliance ([`crate::grasp::PATCH_TOLERANCE`]);
 //! 2. both pads close on the object ([`close_pads`]): each finger sweeps to its first touch;
 //! 3. the pads **hold** it ([`hold`]): squeezed with the gripper's grip force, the pad contacts
 //!    resist gravity and each disturbance of the shake set within friction.
@@ -16,18 +16,24 @@
 //! the line between the contacts, which must lie in both friction cones (the two-contact line
 //! test, Nguyen 1988, on the pads' contacts). That squeeze, at angle `θ_i` to contact `i`'s
 //! normal, gives a normal force `N_i = F cos θ_i` and uses `F sin θ_i` of the friction
-//! `μ N_i`, leaving a tangential capacity `T_i = μ N_i - F sin θ_i`; the torsional capacity
-//! about the normal is `μ N_i r_i`, with `r_i` the torsion lever of a uniform pressure over the
-//! contact patch (`2/3` of the radius of the disc of the patch's area, at least the pad's soft
-//! contact radius, [`LiftParams::soft_radius`]). A disturbance `(f, τ)` acting at the centre
-//! of mass is moved to the grasp centre `o` (the contacts' midpoint): `τ_o = τ + (c - o) × f`.
-//! The pads share it: the force across the contact line `u` equally; the torque about `u` in
-//! proportion to their torsional capacities; the torque about axes across `u` first by the
-//! patches' pressure moments (up to `N_i e_i / 2` per pad for a patch `e_i` long across that
-//! axis), the rest by opposite tangential forces over the contacts' distance `d`; the force
-//! along `u` by the coupled fingers (a parallel gripper's jaws move together), up to the grip
-//! force. Each pad then holds when `(|t_i| / T_i)² + (|τ_i| / (μ N_i r_i))² <= 1` (an
-//! elliptic limit surface of force and torsion, Goyal, Ruina & Papadopoulos 1991).
+//! `μ N_i`, leaving a tangential capacity `T_i = μ N_i - F sin θ_i`. A disturbance `(f, τ)`
+//! acting at the centre of mass is moved to the grasp centre `o` (the contacts' midpoint):
+//! `τ_o = τ + (c - o) × f`. The pads share it: the force across the contact line `u`
+//! equally; the torque about axes across `u` first by the patches' pressure moments (up to
+//! `N_i e_i / 2` per pad for a patch `e_i` long across that axis), the rest by opposite
+//! tangential forces over the contacts' distance `d`; the force along `u` by the coupled
+//! fingers (a parallel gripper's jaws move together), up to the grip force. Each pad then
+//! holds when its tangential load `|t_i| <= T_i`.
+//!
+//! The torque about the closing axis is not a limit: where it exceeds the pads' torsional
+//! friction the object turns about the axis between the two coaxial pads, which keep
+//! squeezing it, until it hangs where the torque is within that friction (a pivoting grasp:
+//! the object is lifted, turned in the hand). The sliding it takes to get there is not
+//! charged against the tangential capacity. This is where the hold model departs from a
+//! limit surface of force and torsion taken as a failure criterion (Goyal, Ruina &
+//! Papadopoulos 1991): a torsional slip does not drop the object. In the MuJoCo simulator of
+//! the benchmarks, a 0.25 kg bottle held off its centre of mass pivots and stays held
+//! (BENCHMARKS.md, "Lift probability against simulation").
 //!
 //! # The disturbance set
 //! Gravity `m g` along the gravity direction, alone and plus each of: `±a` along each axis of
@@ -74,8 +80,9 @@ pub struct LiftParams {
     pub shake_acceleration: f64,
     /// Angular acceleration of the shake set about each gripper axis (rad/s²).
     pub shake_angular_acceleration: f64,
-    /// Smallest torsion lever of a pad (m): the radius over which an elastomer pad pressed on
-    /// a point or an edge spreads its pressure.
+    /// Soft contact radius of a pad (m): the radius over which an elastomer pad pressed on a
+    /// point spreads its pressure. A contact holds only with that disc on the pad (its
+    /// distance to the pad's border at least this).
     pub soft_radius: f64,
     /// RNG seed.
     pub seed: u64,
@@ -139,14 +146,6 @@ pub enum Hold {
     Overloaded(f64),
 }
 
-/// One pad's capacities under the squeeze.
-struct PadCapacity {
-    /// Tangential force it can still take (N).
-    tangential: f64,
-    /// Torsion about the closing axis it can take (N·m).
-    torsion: f64,
-}
-
 /// Whether the pads of `closure` hold the object under gravity and the shake set (see the
 /// module docs).
 pub fn hold(closure: &PadClosure, p: &LiftParams) -> Hold {
@@ -173,21 +172,12 @@ pub fn hold(closure: &PadClosure, p: &LiftParams) -> Hold {
     let cos1 = (-u).dot(&-c1.normal);
     let rot = closure.pose.rotation;
     let (ex, ey, ez) = (rot * Vector3::x(), rot * Vector3::y(), rot * Vector3::z());
-    let caps: Vec<PadCapacity> = closure
-        .pads
-        .iter()
-        .zip([cos0, cos1])
-        .map(|(pad, cos)| {
-            let normal = p.grip_force * cos;
-            let sin = (1.0 - cos * cos).max(0.0).sqrt();
-            let r = (2.0 / 3.0 * pad.patch.equivalent_radius()).max(p.soft_radius);
-            PadCapacity {
-                tangential: (p.mu * normal - p.grip_force * sin).max(0.0),
-                torsion: p.mu * normal * r,
-            }
-        })
-        .collect();
-    let torsion_cap: f64 = caps.iter().map(|c| c.torsion).sum();
+    // The tangential force each pad can still take (N).
+    let caps = [cos0, cos1].map(|cos| {
+        let normal = p.grip_force * cos;
+        let sin = (1.0 - cos * cos).max(0.0).sqrt();
+        (p.mu * normal - p.grip_force * sin).max(0.0)
+    });
     // How far the centres of pressure can move apart across the closing axis (tip-frame x and
     // z): pad 0 anywhere in its region, pad 1 anywhere in its own.
     let (a, b) = (closure.pads[0].patch.region, closure.pads[1].patch.region);
@@ -202,7 +192,7 @@ pub fn hold(closure: &PadClosure, p: &LiftParams) -> Hold {
         // The load on the object, force and torque about o; the pads supply the opposite.
         let tau = tau_c + lever.cross(&f);
         let (f_x, f_y, f_z) = (f.dot(&ex), f.dot(&ey), f.dot(&ez));
-        let (t_x, t_y, t_z) = (tau.dot(&ex), tau.dot(&ey), tau.dot(&ez));
+        let (t_x, t_z) = (tau.dot(&ex), tau.dot(&ez));
         // Coupled jaws take the force along the closing axis up to the grip force.
         let mut usage = f_y.abs() / (2.0 * f_grip);
         // Torque across the axis: the squeeze forces ±F ŷ at centres of pressure Δ = cp0 - cp1
@@ -214,26 +204,21 @@ pub fn hold(closure: &PadClosure, p: &LiftParams) -> Hold {
         // Opposite tangential forces at the contacts, d apart, make the rest: a torque about
         // x needs ±z forces rest_x / d, one about z needs ∓x forces rest_z / d.
         let couple = Vector3::new(rest_z, 0.0, -rest_x) / d;
-        for (i, c) in caps.iter().enumerate() {
+        // The torque about the closing axis, t_y, is not among them: beyond the pads'
+        // torsional friction it turns the object about the axis, which the coaxial pads
+        // allow without letting go, until it hangs where the torque is within that friction.
+        for (i, &cap) in caps.iter().enumerate() {
             let sign = if i == 0 { -1.0 } else { 1.0 };
             let t = Vector3::new(-f_x / 2.0, 0.0, -f_z / 2.0) + couple * sign;
-            let share = if torsion_cap > 0.0 {
-                c.torsion / torsion_cap
+            let load = t.norm();
+            let ft = if cap > 0.0 {
+                load / cap
+            } else if load > 0.0 {
+                f64::INFINITY
             } else {
-                0.5
+                0.0
             };
-            let ratio = |load: f64, cap: f64| {
-                if cap > 0.0 {
-                    load / cap
-                } else if load > 0.0 {
-                    f64::INFINITY
-                } else {
-                    0.0
-                }
-            };
-            let ft = ratio(t.norm(), c.tangential);
-            let tt = ratio((t_y * share).abs(), c.torsion);
-            usage = usage.max(ft * ft + tt * tt);
+            usage = usage.max(ft * ft);
         }
         worst = worst.max(usage);
     };
@@ -341,7 +326,11 @@ enum Outcome {
 /// The gripper at `pose` with `opening` closed on the object and settled: its pads' touch,
 /// or why there is none: the open gripper collides, a pad closes on nothing or starts inside
 /// (missed), the squeeze does not settle the object stably (slip), or turning it brought it
-/// against the palm (collision).
+/// against the palm (collision). The open gripper may graze the surface by up to
+/// [`PATCH_TOLERANCE`] (its boxes shrunk by that much), the pads' compliance, as a pad within
+/// it of the surface touches from the start ([`close_pads`](crate::grasp::close_pads)).
+///
+/// [`PATCH_TOLERANCE`]: crate::grasp::PATCH_TOLERANCE
 fn settle_at(
     mesh: &Mesh,
     checker: &CollisionChecker,
@@ -350,10 +339,11 @@ fn settle_at(
     opening: f64,
     p: &LiftParams,
 ) -> Result<PadClosure, Outcome> {
-    if checker
-        .collides(&gripper.boxes(opening, 0.0), pose)
-        .is_some()
-    {
+    let mut open = gripper.boxes(opening, 0.0);
+    for b in &mut open {
+        b.half_extents -= Vector3::repeat(crate::grasp::PATCH_TOLERANCE);
+    }
+    if checker.collides(&open, pose).is_some() {
         return Err(Outcome::Collision);
     }
     let settled = close_and_settle(
@@ -568,7 +558,7 @@ mod tests {
         assert!(u < 0.1, "{u}");
         // Closed form: with the load along the pads, friction 2 μ F = 70 N carries
         // m (g + a) at most, so 70 / (2 × 9.81) ≈ 3.6 kg with the 1 g shake; the
-        // limit surface's torque terms only lower it.
+        // torques across the closing axis only lower it.
         assert!(matches!(hold(&c, &params(&m, 4.0)), Hold::Overloaded(_)));
         let Hold::Holds(u1) = hold(&c, &params(&m, 1.0)) else {
             panic!("1 kg holds");
@@ -577,6 +567,35 @@ mod tests {
             panic!("2 kg holds");
         };
         assert!(u2 > u1, "use grows with the load: {u1} {u2}");
+    }
+
+    #[test]
+    fn a_torque_about_the_closing_axis_beyond_torsional_friction_pivots_the_object() {
+        // A 30 x 4 x 4 cm bar of 0.5 kg held 13 cm from its centre of mass, closing across y
+        // from above: gravity's torque about the closing axis, m g 0.13 = 0.64 N·m, is three
+        // times what the pads' torsional friction can take (μ F r ≈ 0.5 × 70 N × 4 mm per
+        // pad), so the bar turns between the pads until it hangs; each pad's tangential load,
+        // m (g + a) / 2 ≈ 4.9 N with the 1 g shake, is far within μ F = 35 N: it lifts.
+        let m = Mesh::from_raw(
+            box_mesh_subdivided(Vector3::new(0.3, 0.04, 0.04), 4),
+            &RepairOptions::default(),
+        )
+        .unwrap();
+        let x = -0.13;
+        let pose =
+            tip_pose_from_contacts(&Point3::new(x, -0.02, 0.02), &Point3::new(x, 0.02, 0.02));
+        let c = close_pads(&m, &franka(), &pose, 0.06).unwrap();
+        let p = params(&m, 0.5);
+        assert!((p.center_of_mass.x).abs() < 1e-9);
+        let Hold::Holds(u) = hold(&c, &p) else {
+            panic!("a torsional slip pivots the bar, it does not drop it");
+        };
+        // Far within friction: the largest use is the jaws' share of the 1 g shake along the
+        // closing axis, m a / (2 F) = 4.9 / 140 = 0.035 (the pads' tangential loads, at most
+        // ~6.5 N of 35 N with the angular shake, use (6.5 / 35)² ≈ 0.034).
+        assert!((u - 0.035).abs() < 1e-3, "{u}");
+        // Heavy enough that the pads cannot carry its weight and shake, it drops.
+        assert!(matches!(hold(&c, &params(&m, 4.0)), Hold::Overloaded(_)));
     }
 
     #[test]
