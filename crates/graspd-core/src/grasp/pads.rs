@@ -161,14 +161,24 @@ pub fn close_pads(
     tip_pose: &Isometry3<f64>,
     opening: f64,
 ) -> Result<PadClosure, PoseError> {
+    close_pads_touching(mesh, gripper, tip_pose, opening).map(|(c, _)| c)
+}
+
+/// [`close_pads`] with the index of the triangle each pad first touched.
+fn close_pads_touching(
+    mesh: &Mesh,
+    gripper: &Gripper,
+    tip_pose: &Isometry3<f64>,
+    opening: f64,
+) -> Result<(PadClosure, [u32; 2]), PoseError> {
     if !(opening.is_finite() && opening > 0.0) {
         return Err(PoseError::Opening(opening));
     }
     let boxes = gripper.boxes(opening, 0.0);
     let travel_max = ((opening - gripper.min_opening.max(0.0)) / 2.0).max(0.0);
-    let close = |finger: usize, b: &GripperBox| -> Result<PadContact, PoseError> {
+    let close = |finger: usize, b: &GripperBox| -> Result<(PadContact, u32), PoseError> {
         let sweep = Sweep::new(tip_pose, b, finger, opening, travel_max);
-        let hit = sweep
+        let (triangle, hit) = sweep
             .first_touch(mesh)
             .ok_or(PoseError::Missed { finger, opening })?;
         if hit.s < -PATCH_TOLERANCE || hit.from_behind {
@@ -207,15 +217,19 @@ pub fn close_pads(
                 face_on,
             },
         };
-        Ok(PadContact {
-            contact: Contact::new(touch, touch_normal),
-            touch,
-            patch,
-            travel,
-            face_y: sweep.face_y + sweep.side * travel,
-        })
+        Ok((
+            PadContact {
+                contact: Contact::new(touch, touch_normal),
+                touch,
+                patch,
+                travel,
+                face_y: sweep.face_y + sweep.side * travel,
+            },
+            triangle,
+        ))
     };
-    let mut pads = [close(0, &boxes[0])?, close(1, &boxes[1])?];
+    let ((pad0, t0), (pad1, t1)) = (close(0, &boxes[0])?, close(1, &boxes[1])?);
+    let mut pads = [pad0, pad1];
     let closed_opening = opening - pads[0].travel - pads[1].travel;
     // The squeeze line: through the centre of the overlap of the pressing regions, or each
     // region's point nearest the other's centre when they do not overlap.
@@ -253,7 +267,7 @@ pub fn close_pads(
         }
     }
     let b = &boxes[0];
-    Ok(PadClosure {
+    let closure = PadClosure {
         pose: *tip_pose,
         pads,
         closed_opening,
@@ -263,7 +277,8 @@ pub fn close_pads(
             b.centre.translation.z - b.half_extents.z,
             b.centre.translation.z + b.half_extents.z,
         ],
-    })
+    };
+    Ok((closure, [t0, t1]))
 }
 
 /// A closure after the squeeze has settled the object between the pads.
@@ -289,37 +304,57 @@ pub fn closed_width(
     opening: f64,
 ) -> Option<f64> {
     // No bound: each sweep runs to its first touch.
-    closed_width_below(mesh, gripper, tip_pose, opening, f64::INFINITY)
+    closed_width_below(mesh, gripper, tip_pose, opening, f64::INFINITY, None).map(|(w, _)| w)
 }
 
-/// [`closed_width`] when it is less than `below` (m), else `None`: each finger's sweep stops
-/// as soon as it meets the surface too early for the width to get below that.
+/// [`closed_width`] when it is less than `below` (m), with the triangles the pads first touch,
+/// else `None`: each finger's sweep stops as soon as it meets the surface too early for the
+/// width to get below that.
+///
+/// `hint` names a triangle per pad (those touched at a neighbouring pose): where a pad's sweep
+/// meets its hinted triangle bounds its travel from above (the first touch is the least over
+/// all triangles), so when the two bounds already keep the width at `below` or more neither
+/// sweep runs, and finger 0's sweep stops once its travel cannot make up for finger 1's bound.
+/// The answer is the same with any hint or none.
 fn closed_width_below(
     mesh: &Mesh,
     gripper: &Gripper,
     tip_pose: &Isometry3<f64>,
     opening: f64,
     below: f64,
-) -> Option<f64> {
+    hint: Option<[u32; 2]>,
+) -> Option<(f64, [u32; 2])> {
     if !(opening.is_finite() && opening > 0.0) {
         return None;
     }
     let boxes = gripper.boxes(opening, 0.0);
     let travel_max = ((opening - gripper.min_opening.max(0.0)) / 2.0).max(0.0);
+    let sweeps =
+        [0, 1].map(|finger| Sweep::new(tip_pose, &boxes[finger], finger, opening, travel_max));
+    // Upper bounds of each pad's travel: its sweep's touch of the hinted triangle.
+    let bound = |finger: usize| {
+        hint.and_then(|h| sweeps[finger].hit_triangle(mesh, h[finger]))
+            .map_or(travel_max, |hit| hit.s.min(travel_max))
+    };
+    let (u0, u1) = (bound(0), bound(1));
+    if opening - u0 - u1 >= below {
+        return None;
+    }
     // The width is below `below` when the two travels add up to more than `opening - below`.
     let mut need = opening - below;
     let mut width = opening;
-    for (finger, b) in boxes[..2].iter().enumerate() {
-        let rest = if finger == 0 { travel_max } else { 0.0 };
-        let sweep = Sweep::new(tip_pose, b, finger, opening, travel_max);
-        let hit = sweep.first_touch_beyond(mesh, need - rest)?;
+    let mut touched = [0; 2];
+    for (finger, sweep) in sweeps.iter().enumerate() {
+        let rest = if finger == 0 { u1 } else { 0.0 };
+        let (triangle, hit) = sweep.first_touch_beyond(mesh, need - rest)?;
         if hit.s < -PATCH_TOLERANCE || hit.from_behind {
             return None;
         }
         width -= hit.s;
         need -= hit.s;
+        touched[finger] = triangle;
     }
-    (width < below).then_some(width)
+    (width < below).then_some((width, touched))
 }
 
 /// Turning steps of the settling descent (rad), coarse to fine.
@@ -355,7 +390,7 @@ pub fn close_and_settle(
     resist: f64,
     max_turn: f64,
 ) -> Result<Settled, PoseError> {
-    let first = close_pads(mesh, gripper, tip_pose, opening)?;
+    let (first, mut touched) = close_pads_touching(mesh, gripper, tip_pose, opening)?;
     let cos_half = mu.atan().cos();
     // Pads that already bear face-on on both sides, on one squeeze line inside both friction
     // cones, are at the width minimum or within the face-on angle of it (the turn that would
@@ -380,17 +415,20 @@ pub fn close_and_settle(
         // than the resistance: each turn is only closed far enough to know whether it beats
         // that and the best before it (the first of equals is kept).
         let enough = width - resist * step - 1e-9;
-        let mut best: Option<(f64, Isometry3<f64>)> = None;
+        let mut best: Option<(f64, Isometry3<f64>, [u32; 2])> = None;
         for axis in [Vector3::x(), -Vector3::x(), Vector3::z(), -Vector3::z()] {
             let turn = nalgebra::UnitQuaternion::from_scaled_axis(pose.rotation * axis * step);
             let next = Isometry3::rotation_wrt_point(turn, centre) * pose;
-            let below = best.map_or(enough, |(w, _)| w.min(enough));
-            if let Some(w) = closed_width_below(mesh, gripper, &next, opening, below) {
-                best = Some((w, next));
+            let below = best.map_or(enough, |(w, _, _)| w.min(enough));
+            if let Some((w, t)) =
+                closed_width_below(mesh, gripper, &next, opening, below, Some(touched))
+            {
+                best = Some((w, next, t));
             }
         }
         match best {
-            Some((w, next)) => {
+            Some((w, next, t)) => {
+                touched = t;
                 turned += step;
                 if turned > max_turn {
                     return Ok(Settled {
@@ -694,21 +732,20 @@ impl Sweep {
     /// The first touch of the sweep on `mesh` (best-first over the BVH). Touches within
     /// [`RIM_EPS`] of the nearest found so far are not searched for (on a face parallel to
     /// the pad every point ties).
-    fn first_touch(&self, mesh: &Mesh) -> Option<SweepHit> {
+    fn first_touch(&self, mesh: &Mesh) -> Option<(u32, SweepHit)> {
         let bvh = mesh.trimesh().bvh();
         bvh.find_best(
             self.travel_max + RIM_EPS,
             |node, best| self.node_cost(node, best),
             |leaf, _| self.hit_triangle(mesh, leaf),
         )
-        .map(|(_, hit)| hit)
     }
 
     /// [`Sweep::first_touch`] when it lies beyond `floor` (m of travel), else `None`: the
     /// search stops at the first touch found at or before `floor`.
-    fn first_touch_beyond(&self, mesh: &Mesh, floor: f64) -> Option<SweepHit> {
+    fn first_touch_beyond(&self, mesh: &Mesh, floor: f64) -> Option<(u32, SweepHit)> {
         let early = std::cell::Cell::new(false);
-        let (_, hit) = mesh.trimesh().bvh().find_best(
+        let (triangle, hit) = mesh.trimesh().bvh().find_best(
             self.travel_max + RIM_EPS,
             |node, best| {
                 if early.get() {
@@ -725,7 +762,7 @@ impl Sweep {
                 Some(hit)
             },
         )?;
-        (!early.get()).then_some(hit)
+        (!early.get()).then_some((triangle, hit))
     }
 
     /// The contact patch when the pad face has travelled `travel`: the surface facing the pad
@@ -1257,7 +1294,7 @@ mod tests {
                 for (finger, b) in boxes[..2].iter().enumerate() {
                     let sweep = Sweep::new(&p, b, finger, opening, travel_max);
                     let s = brute_touch(m, &sweep);
-                    let hit = sweep.first_touch(m);
+                    let hit = sweep.first_touch(m).map(|(_, hit)| hit);
                     assert_eq!(hit.is_some(), s.is_some());
                     let (Some(hit), Some(s)) = (hit, s) else {
                         continue;
@@ -1304,13 +1341,32 @@ mod tests {
             let Some(w) = full else {
                 continue;
             };
+            // Hints: the triangles touched here, at a pose turned by 0.1 rad, and unrelated
+            // ones; none changes the answer.
+            let turned = Isometry3::rotation_wrt_point(
+                UnitQuaternion::from_scaled_axis(p.rotation * Vector3::x() * 0.1),
+                p * Point3::origin(),
+            ) * p;
+            let hints = [
+                None,
+                close_pads_touching(&pawn, &g, &p, 0.08)
+                    .ok()
+                    .map(|(_, t)| t),
+                close_pads_touching(&pawn, &g, &turned, 0.08)
+                    .ok()
+                    .map(|(_, t)| t),
+                Some([0, 1]),
+            ];
             for bound in [w - 0.003, w - 1e-7, w, w + 1e-7, w + 0.003, 0.1] {
-                let got = closed_width_below(&pawn, &g, &p, 0.08, bound);
-                assert_eq!(got, (w < bound).then_some(w), "width {w}, bound {bound}");
-                if got.is_some() {
-                    below += 1;
-                } else {
-                    above += 1;
+                for hint in hints {
+                    let got = closed_width_below(&pawn, &g, &p, 0.08, bound, hint)
+                        .map(|(width, _)| width);
+                    assert_eq!(got, (w < bound).then_some(w), "width {w}, bound {bound}");
+                    if got.is_some() {
+                        below += 1;
+                    } else {
+                        above += 1;
+                    }
                 }
             }
         }
