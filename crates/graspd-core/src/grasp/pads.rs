@@ -73,13 +73,6 @@ pub struct ContactPatch {
     pub face_on: bool,
 }
 
-impl ContactPatch {
-    /// Radius of the disc of the same area (m): the lever arm scale of torsional friction.
-    pub fn equivalent_radius(&self) -> f64 {
-        (self.area / std::f64::consts::PI).sqrt()
-    }
-}
-
 /// Where one pad touches the object.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PadContact {
@@ -152,9 +145,9 @@ impl PadClosure {
 /// # Errors
 /// [`PoseError::Opening`] for an opening that is not positive and finite;
 /// [`PoseError::Inside`] when a finger already overlaps the surface at the opening by more
-/// than [`PATCH_TOLERANCE`] (within it, the pad's compliance: the pad touches from the start,
-/// with a travel of minus the overlap), or first meets a face from behind (open wider); [`PoseError::Missed`] when a finger reaches
-/// `min_opening` without touching anything.
+/// than [`PATCH_TOLERANCE`] (within it, the pad's compliance, the pad touches from the start
+/// with a travel of minus the overlap), or first meets a face from behind (open wider);
+/// [`PoseError::Missed`] when a finger reaches `min_opening` without touching anything.
 pub fn close_pads(
     mesh: &Mesh,
     gripper: &Gripper,

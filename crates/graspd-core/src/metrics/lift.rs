@@ -138,7 +138,8 @@ pub struct LiftProbability {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Hold {
     /// The pads hold under every disturbance; the largest friction use over the pads and the
-    /// disturbances (the left side of the limit-surface inequality, in [0, 1]).
+    /// disturbances, in [0, 1]: a pad's tangential load over its capacity, squared, or the
+    /// load along the closing axis over the jaws' grip force.
     Holds(f64),
     /// The squeeze line leaves a friction cone.
     Slips,
