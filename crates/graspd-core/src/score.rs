@@ -38,7 +38,7 @@ pub enum Metric {
     /// levels off once the forces do.
     FerrariCanny,
     /// Exact Ferrari-Canny: the L2 form's certified value by polytope refinement of the
-    /// wrench set (1/N; higher is better; [`crate::metrics::ferrari_canny_exact`]).
+    /// wrench set (1/N; higher is better; [`crate::metrics::ferrari_canny_exact()`]).
     FerrariCannyExact,
     /// Ferrari-Canny's L1 epsilon, GraspIt!'s and Dex-Net's "epsilon quality": the largest
     /// ball about the origin in the convex hull of the primitive contact wrenches (N, torques

@@ -27,7 +27,7 @@
 //! their area, centroid and normal cone: a node wholly inside the pad's footprint and the slab,
 //! facing the pad and inside the bounds found so far counts whole, so a flat face split into
 //! thousands of triangles costs its rim's triangles, not all of them. The first touch is
-//! searched to [`RIM_EPS`] (1 nm): on a face square to the pad every point ties.
+//! searched to `RIM_EPS` (1 nm): on a face square to the pad every point ties.
 //!
 //! The contacts the mechanics use lie on the **squeeze line**: the pads push toward each
 //! other along the closing axis, so the force between them runs along that axis through
@@ -366,10 +366,11 @@ const SETTLE_STEPS: [f64; 3] = [0.1, 0.05, 0.02];
 /// a step narrows the jaws by more than `resist` per radian, then closes the pads there. Pads
 /// that already bear face-on on both sides, on one squeeze line inside both friction cones,
 /// are taken as settled where they are (within the face-on angle of the width minimum).
+/// The object counts as squeezed out (not stable) when it would turn by more than `max_turn`
+/// rad, or when at the end the pads do not both bear on it face-on with friction
+/// (coefficient `mu`) holding the squeeze.
 ///
-/// [`lift_probability`]: crate::metrics::lift_probability The object counts as squeezed out
-/// (not stable) when it would turn by more than `max_turn` rad, or when at the end the pads
-/// do not both bear on it face-on with friction (coefficient `mu`) holding the squeeze.
+/// [`lift_probability`]: crate::metrics::lift_probability
 ///
 /// # Errors
 /// Those of [`close_pads`] at `tip_pose`; a turned configuration whose pads miss or start

@@ -5,7 +5,7 @@
 //!
 //! Following the report (and the baseline's reading), samples with no feasible forces are
 //! skipped; `Q = inf` if every sample is infeasible. The exact value is in
-//! [`super::ferrari_canny_exact`].
+//! [`super::ferrari_canny_exact()`].
 
 use super::montecarlo::{run_chunks_until, CHUNK, NEVER};
 use crate::mechanics::forces::ForceProblem;

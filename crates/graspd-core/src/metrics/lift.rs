@@ -7,7 +7,8 @@
 //!
 //! 1. the open gripper (fingers at the grasp's opening, palm) is free of the mesh and the
 //!    support plane, but for grazes within the pads' compliance ([`crate::grasp::PATCH_TOLERANCE`]);
-//! 2. both pads close on the object ([`close_pads`]): each finger sweeps to its first touch;
+//! 2. both pads close on the object ([`close_pads`](crate::grasp::close_pads)): each finger
+//!    sweeps to its first touch;
 //! 3. the pads **hold** it ([`hold`]): squeezed with the gripper's grip force, the pad contacts
 //!    resist gravity and each disturbance of the shake set within friction.
 //!

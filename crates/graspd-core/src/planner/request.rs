@@ -52,7 +52,7 @@ pub struct PlanRequest {
     /// ... when their closing axes are also within this angle (rad).
     pub nms_angle: f64,
     /// Metric settings, and the metrics reported per grasp. Fields left out keep the
-    /// planner's defaults: in particular the metrics default to [`PLAN_METRICS`], not to
+    /// planner's defaults: in particular the metrics default to `PLAN_METRICS`, not to
     /// every metric as in a score request.
     #[serde(deserialize_with = "deserialize_plan_score")]
     pub score: ScoreSettings,
