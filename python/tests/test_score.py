@@ -87,7 +87,7 @@ def test_planned_grasps_can_be_scored_again(pawn_path):
     scores = graspd.score(pawn, plan.grasps, metrics=["force_closure"], gripper="franka-hand")
     assert len(scores) == len(plan.grasps)
     for s, g in zip(scores, plan.grasps):
-        np.testing.assert_allclose(s.tip_pose, g.tip_pose)
+        np.testing.assert_allclose(s.tip_pose, g.tip_pose, rtol=1e-9, atol=1e-12)
         assert s.collision is not None and s.collision["collides"] is False
 
 
