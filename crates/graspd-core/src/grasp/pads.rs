@@ -595,6 +595,7 @@ impl Sweep {
 
     /// Triangle `i` of `mesh` in the tip frame, with its outward normal (not normalised: its
     /// length is twice the area).
+    #[inline(always)]
     fn triangle(&self, mesh: &Mesh, i: u32) -> Option<([Point3<f64>; 3], Vector3<f64>)> {
         let tm = mesh.trimesh();
         let t = tm.indices().get(i as usize)?;
@@ -618,18 +619,7 @@ impl Sweep {
         s_range: Option<(f64, f64)>,
         out: &mut Polygon,
     ) -> usize {
-        let mut planes = [(0, -self.half_width, 1.0); 6];
-        planes[1] = (0, self.half_width, -1.0);
-        planes[2] = (2, self.z.0, 1.0);
-        planes[3] = (2, self.z.1, -1.0);
-        let mut n = 4;
-        if let Some((s0, s1)) = s_range {
-            // s = side (y - face_y): s in [s0, s1] as bounds on y.
-            let (ya, yb) = (self.face_y + self.side * s0, self.face_y + self.side * s1);
-            planes[4] = (1, ya.min(yb), 1.0);
-            planes[5] = (1, ya.max(yb), -1.0);
-            n = 6;
-        }
+        let (planes, n) = self.planes(s_range);
         // Only the planes that cut the triangle cut what is left of it (a convex part of
         // it); one with the whole triangle outside leaves nothing.
         let mut cutting = [(0, 0.0, 0.0); 6];
@@ -653,7 +643,7 @@ impl Sweep {
             return 3;
         }
         // Ping-pong between `out` and a scratch buffer: each plane clips one into the other.
-        let mut scratch = [Point3::origin(); POLY];
+        let mut scratch = [ORIGIN; POLY];
         let mut len = 3;
         for (k, &(axis, bound, sign)) in cutting[..m].iter().enumerate() {
             len = if k % 2 == 0 {
@@ -671,6 +661,25 @@ impl Sweep {
         len
     }
 
+    /// The planes bounding the pad's footprint (`|x| <= half_width`, `z` in range) and, with
+    /// `s_range`, the slab of `s` in it, each as `(axis, bound, sign)` for the half-space
+    /// `sign · (p[axis] - bound) >= 0`, with how many there are (4 or 6).
+    fn planes(&self, s_range: Option<(f64, f64)>) -> ([(usize, f64, f64); 6], usize) {
+        let mut planes = [(0, -self.half_width, 1.0); 6];
+        planes[1] = (0, self.half_width, -1.0);
+        planes[2] = (2, self.z.0, 1.0);
+        planes[3] = (2, self.z.1, -1.0);
+        let mut n = 4;
+        if let Some((s0, s1)) = s_range {
+            // s = side (y - face_y): s in [s0, s1] as bounds on y.
+            let (ya, yb) = (self.face_y + self.side * s0, self.face_y + self.side * s1);
+            planes[4] = (1, ya.min(yb), 1.0);
+            planes[5] = (1, ya.max(yb), -1.0);
+            n = 6;
+        }
+        (planes, n)
+    }
+
     /// Where the sweep first meets triangle `i` of `mesh`, if within its travel.
     fn hit_triangle(&self, mesh: &Mesh, i: u32) -> Option<SweepHit> {
         let (tri, n) = self.triangle(mesh, i)?;
@@ -678,7 +687,7 @@ impl Sweep {
         if n2 <= 0.0 || n2.is_nan() {
             return None;
         }
-        let mut poly = [Point3::origin(); POLY];
+        let mut poly = [ORIGIN; POLY];
         let len = if tri.iter().all(|p| self.in_footprint(p)) {
             poly[..3].copy_from_slice(&tri);
             3
@@ -822,7 +831,10 @@ impl Sweep {
 
 /// The contact patch being summed (tip frame).
 struct PatchSum {
-    range: (f64, f64),
+    /// The footprint's and the slab's bounding planes, as [`Sweep::planes`] gives them.
+    planes: [(usize, f64, f64); 6],
+    /// The same as intervals of tip-frame x, z and y.
+    box_bounds: [(f64, f64); 3],
     area: f64,
     /// Σ area · centroid.
     centroid: Vector3<f64>,
@@ -837,8 +849,14 @@ struct PatchSum {
 
 impl PatchSum {
     fn new(sweep: &Sweep, range: (f64, f64)) -> Self {
+        let (planes, _) = sweep.planes(Some(range));
         PatchSum {
-            range,
+            planes,
+            box_bounds: [
+                (planes[0].1, planes[1].1),
+                (planes[2].1, planes[3].1),
+                (planes[4].1, planes[5].1),
+            ],
             area: 0.0,
             centroid: Vector3::zeros(),
             min: Vector3::repeat(f64::MAX),
@@ -879,16 +897,29 @@ impl PatchSum {
             return;
         };
         // Only surface facing the pad can touch it (a face perpendicular to the pad that ends
-        // at its edge lies in the slab too, but does not touch it).
-        if n.y * sweep.side >= -1e-6 * n.norm() {
+        // at its edge lies in the slab too, but does not touch it): `n̂ · side y < -1e-6`.
+        let toward = n.y * sweep.side;
+        if toward >= 0.0 || toward * toward <= 1e-12 * n.norm_squared() {
             return;
         }
-        let range = self.range;
-        let whole = tri.iter().all(|p| {
-            let s = sweep.s_of(p);
-            sweep.in_footprint(p) && s >= range.0 && s <= range.1
-        });
-        let (lo, hi) = if whole {
+        // Which of the six bounding planes (footprint and slab) each vertex is outside of.
+        // Bit k: outside `self.planes[k]`, i.e. `sign · (p[axis] - bound) < 0`, which for
+        // sign +1 is `p[axis] < bound` and for -1 `p[axis] > bound`.
+        let [x, z, y] = self.box_bounds;
+        let outside = |p: &Point3<f64>| {
+            (p.x < x.0) as u8
+                | ((p.x > x.1) as u8) << 1
+                | ((p.z < z.0) as u8) << 2
+                | ((p.z > z.1) as u8) << 3
+                | ((p.y < y.0) as u8) << 4
+                | ((p.y > y.1) as u8) << 5
+        };
+        let masks = [outside(&tri[0]), outside(&tri[1]), outside(&tri[2])];
+        if masks[0] & masks[1] & masks[2] != 0 {
+            return;
+        }
+        let cutting = masks[0] | masks[1] | masks[2];
+        let (lo, hi) = if cutting == 0 {
             let [a, b, c] = tri;
             let da = 0.5 * n.norm();
             self.area += da;
@@ -898,23 +929,43 @@ impl PatchSum {
                 a.coords.sup(&b.coords).sup(&c.coords),
             )
         } else {
-            let mut poly = [Point3::origin(); POLY];
-            let len = sweep.clip(&tri, Some(range), &mut poly);
-            if len < 3 {
-                return;
+            // Ping-pong between two buffers: each plane that cuts the triangle clips one into
+            // the other (only those do: the rest holds all of it).
+            let mut bufs = [[ORIGIN; POLY]; 2];
+            bufs[0][..3].copy_from_slice(&tri);
+            let (mut len, mut cur) = (3, 0);
+            for (k, &(axis, bound, sign)) in self.planes.iter().enumerate() {
+                if cutting & (1 << k) == 0 {
+                    continue;
+                }
+                let [a, b] = &mut bufs;
+                len = if cur == 0 {
+                    clip(a, len, b, axis, bound, sign)
+                } else {
+                    clip(b, len, a, axis, bound, sign)
+                };
+                cur ^= 1;
+                if len < 3 {
+                    return;
+                }
             }
+            let poly = &bufs[cur][..len];
             // A planar polygon's area is |n̂ · Σ (p_k × p_k+1)| / 2 about any origin; with the
-            // first vertex as origin the fan's terms give the centroid too.
-            let unit = n / n.norm();
+            // first vertex as origin the fan's terms (all of one sign: the polygon is convex)
+            // give the centroid too. Summed against the unnormalised n, scaled once.
             let a0 = poly[0].coords;
+            let (mut w, mut moment) = (0.0, Vector3::zeros());
             for k in 1..len - 1 {
                 let (b, c) = (poly[k].coords - a0, poly[k + 1].coords - a0);
-                let da = 0.5 * unit.dot(&b.cross(&c)).abs();
-                self.area += da;
-                self.centroid += da * (a0 + (b + c) / 3.0);
+                let dw = n.dot(&b.cross(&c)).abs();
+                w += dw;
+                moment += dw * (a0 + (b + c) / 3.0);
             }
+            let scale = 0.5 / n.norm();
+            self.area += w * scale;
+            self.centroid += moment * scale;
             let (mut lo, mut hi) = (Vector3::repeat(f64::MAX), Vector3::repeat(f64::MIN));
-            for p in &poly[..len] {
+            for p in poly {
                 lo = lo.inf(&p.coords);
                 hi = hi.sup(&p.coords);
             }
@@ -945,6 +996,9 @@ impl PatchSum {
         })
     }
 }
+
+/// The origin, for filling polygon buffers (a constant: no per-call construction).
+const ORIGIN: Point3<f64> = Point3::new(0.0, 0.0, 0.0);
 
 /// Slots of a clipped triangle: a convex polygon gains at most one vertex per clipping
 /// plane, so a triangle clipped by 6 planes has at most 9.
