@@ -108,37 +108,157 @@ pub struct Approach {
     pub valid_fraction: f64,
 }
 
-/// Validity of every ring direction, and the number collision-checked.
+/// Validity of every ring direction, and the number of directions from above and in the cone
+/// (those the gripper is checked at).
+///
+/// The same answer as checking every direction on its own ([`ring_validity_exhaustive`]),
+/// found by deciding whole arcs at once (a coarse pass with inflated and eroded boxes, as
+/// conservative advancement does for continuous collision): turning the tip frame about its
+/// y axis (the grasp axis) by `δ` moves a box point at distance `r` from that axis by the
+/// chord `2 r sin(δ/2) <= r δ`. So over an arc of half-width `Δ` about `θ_c`, each box stays
+/// inside itself grown by `R Δ` at `θ_c` (`R`: its farthest corner from the axis) and holds
+/// itself eroded by `R Δ` there. If the grown boxes are free, every direction of the arc is
+/// free; if an eroded box collides (with the mesh, inside the solid, or below the plane), every
+/// direction collides; otherwise the arc is halved, down to single directions checked as
+/// they are. Arcs of [`ARC`] directions are decided in parallel.
 pub fn ring_validity(
     ring: &Ring,
     checker: &CollisionChecker,
     boxes: &[GripperBox],
     p: &ApproachParams,
 ) -> (Vec<bool>, usize) {
+    let (n, step, allowed) = ring_directions(ring, p);
+    let checked = allowed.iter().filter(|&&a| a).count();
+    let radii: Vec<f64> = boxes.iter().map(axis_radius).collect();
+    let arcs: Vec<Vec<bool>> = (0..n.div_ceil(ARC))
+        .into_par_iter()
+        .map(|k| {
+            let (i0, i1) = (k * ARC, ((k + 1) * ARC).min(n));
+            let mut out = vec![false; i1 - i0];
+            decide_arc(ring, checker, boxes, &radii, step, &allowed, i0, &mut out);
+            out
+        })
+        .collect();
+    (arcs.concat(), checked)
+}
+
+/// Directions per arc that [`ring_validity`] decides as one task.
+const ARC: usize = 64;
+
+/// Slack (m) added to the growth and erosion of [`decide_arc`]'s boxes for rounding (the
+/// surface test's own margin is 1e-9 m).
+const ARC_SLACK: f64 = 1e-8;
+
+/// The number of ring directions, the step between them (rad) and whether each comes from
+/// above and lies in the approach cone.
+fn ring_directions(ring: &Ring, p: &ApproachParams) -> (usize, f64, Vec<bool>) {
     let n = ((std::f64::consts::TAU / p.d_theta).round() as usize).max(4);
     let step = std::f64::consts::TAU / n as f64;
     let cone = p
         .cone
         .map(|c| (Vector3::from(c.direction).normalize(), c.max_angle.cos()));
-    let valid: Vec<(bool, bool)> = (0..n)
-        .into_par_iter()
-        .with_min_len(64)
+    let allowed = (0..n)
         .map(|i| {
-            let theta = i as f64 * step;
-            let z = ring.direction(theta);
-            if z.dot(&p.up) > 1e-12 {
-                return (false, false);
-            }
-            if let Some((d, cos_max)) = cone {
-                if z.dot(&d) < cos_max {
-                    return (false, false);
-                }
-            }
-            (checker.collides(boxes, &ring.pose(theta)).is_none(), true)
+            let z = ring.direction(i as f64 * step);
+            z.dot(&p.up) <= 1e-12 && cone.is_none_or(|(d, cos_max)| z.dot(&d) >= cos_max)
         })
         .collect();
-    let checked = valid.iter().filter(|v| v.1).count();
-    (valid.into_iter().map(|v| v.0).collect(), checked)
+    (n, step, allowed)
+}
+
+/// The largest distance of a point of `b` from the tip frame's y axis (m): at a corner, the
+/// distance from a line being convex.
+fn axis_radius(b: &GripperBox) -> f64 {
+    let h = b.half_extents.abs();
+    let mut r: f64 = 0.0;
+    for k in 0..8 {
+        let s = |bit: usize| if k & bit == 0 { -1.0 } else { 1.0 };
+        let q = b.centre * Point3::new(s(1) * h.x, s(2) * h.y, s(4) * h.z);
+        r = r.max(q.x.hypot(q.z));
+    }
+    r
+}
+
+/// Decides the directions `i0..i0 + out.len()` of the ring into `out` (see
+/// [`ring_validity`]).
+#[allow(clippy::too_many_arguments)]
+fn decide_arc(
+    ring: &Ring,
+    checker: &CollisionChecker,
+    boxes: &[GripperBox],
+    radii: &[f64],
+    step: f64,
+    allowed: &[bool],
+    i0: usize,
+    out: &mut [bool],
+) {
+    let len = out.len();
+    let here = &allowed[i0..i0 + len];
+    if !here.iter().any(|&a| a) {
+        out.fill(false);
+        return;
+    }
+    if len == 1 {
+        out[0] = checker
+            .collides(boxes, &ring.pose(i0 as f64 * step))
+            .is_none();
+        return;
+    }
+    let half = (len - 1) as f64 / 2.0;
+    let centre = ring.pose((i0 as f64 + half) * step);
+    let margin = |r: f64| r * half * step + ARC_SLACK;
+    let grown: Vec<GripperBox> = boxes
+        .iter()
+        .zip(radii)
+        .map(|(b, &r)| GripperBox {
+            half_extents: b.half_extents.abs().add_scalar(margin(r)),
+            ..*b
+        })
+        .collect();
+    if checker.collides(&grown, &centre).is_none() {
+        out.copy_from_slice(here);
+        return;
+    }
+    let eroded: Vec<GripperBox> = boxes
+        .iter()
+        .zip(radii)
+        .filter_map(|(b, &r)| {
+            let h = b.half_extents.abs().add_scalar(-margin(r));
+            (h.min() > 0.0).then_some(GripperBox {
+                half_extents: h,
+                ..*b
+            })
+        })
+        .collect();
+    if !eroded.is_empty() && checker.collides(&eroded, &centre).is_some() {
+        out.fill(false);
+        return;
+    }
+    let (a, b) = out.split_at_mut(len / 2);
+    decide_arc(ring, checker, boxes, radii, step, allowed, i0, a);
+    decide_arc(ring, checker, boxes, radii, step, allowed, i0 + len / 2, b);
+}
+
+/// [`ring_validity`] with the gripper checked at every direction on its own: its reference.
+pub fn ring_validity_exhaustive(
+    ring: &Ring,
+    checker: &CollisionChecker,
+    boxes: &[GripperBox],
+    p: &ApproachParams,
+) -> (Vec<bool>, usize) {
+    let (_, step, allowed) = ring_directions(ring, p);
+    let checked = allowed.iter().filter(|&&a| a).count();
+    let valid = allowed
+        .par_iter()
+        .enumerate()
+        .with_min_len(64)
+        .map(|(i, &a)| {
+            a && checker
+                .collides(boxes, &ring.pose(i as f64 * step))
+                .is_none()
+        })
+        .collect();
+    (valid, checked)
 }
 
 /// The longest run of `true` on a circular array: (start, length); `None` if all false.

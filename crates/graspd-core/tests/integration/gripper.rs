@@ -530,3 +530,91 @@ fn checker_is_send_and_sync() {
     check::<CollisionChecker<'static>>();
     check::<Gripper>();
 }
+
+/// Whole arcs decided at once (inflated and eroded boxes) give the validity of checking every
+/// direction on its own, on watertight and open meshes, thin walls, with and without a table
+/// and an approach cone.
+#[test]
+fn the_ring_decided_by_arcs_is_the_ring_checked_direction_by_direction() {
+    use graspd_core::gripper::approach::{
+        ring_validity, ring_validity_exhaustive, ApproachCone, ApproachParams, Ring,
+    };
+    use graspd_core::mechanics::contact::Contact;
+    let mut open = shapes::box_mesh_subdivided(Vector3::new(0.05, 0.04, 0.06), 6);
+    open.triangles.truncate(open.triangles.len() - 8);
+    let meshes = [
+        ("pawn", pawn_mesh()),
+        ("box", box_mesh()),
+        (
+            "mug",
+            Mesh::from_raw(shapes::mug(), &RepairOptions::default()).unwrap(),
+        ),
+        (
+            "tray",
+            Mesh::from_raw(shapes::tray(), &RepairOptions::default()).unwrap(),
+        ),
+        (
+            "open box",
+            Mesh::from_raw(open, &RepairOptions::default()).unwrap(),
+        ),
+    ];
+    assert!(!meshes[4].1.is_watertight());
+    let grippers = [Gripper::preset("franka-hand").unwrap(), sawyer()];
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let (mut rings, mut mixed) = (0, 0);
+    for (name, mesh) in &meshes {
+        for case in 0..30 {
+            let (a, na, _) = mesh.sample_surface(&mut rng);
+            // The far side along the inward normal, or any point within reach.
+            let b = mesh
+                .cast_ray(&(a - na * 1e-6), &-na, 0.07)
+                .map(|h| h.point)
+                .unwrap_or_else(|| mesh.sample_surface(&mut rng).0);
+            if (b - a).norm() < 1e-3 {
+                continue;
+            }
+            let contacts = [Contact::new(a, na), Contact::new(b, -na)];
+            let g = &grippers[case % 2];
+            let Some(opening) = g.pregrasp_opening((b - a).norm()) else {
+                continue;
+            };
+            let up = if case % 3 == 0 {
+                random_rotation(&mut rng) * Vector3::z()
+            } else {
+                Vector3::z()
+            };
+            let plane = (case % 4 != 1).then(|| SupportPlane::under(mesh, &up));
+            let checker = CollisionChecker::new(mesh, plane);
+            let p = ApproachParams {
+                d_theta: if case % 2 == 0 { 0.001 } else { 0.004 },
+                standoff: [0.05, 0.0, 0.1][case % 3],
+                up,
+                cone: (case % 5 == 2).then_some(ApproachCone {
+                    direction: (-up).into(),
+                    max_angle: 1.0,
+                }),
+            };
+            let ring = Ring::new(&contacts, &p.up);
+            let boxes = g.boxes(opening, p.standoff);
+            let arcs = ring_validity(&ring, &checker, &boxes, &p);
+            let each = ring_validity_exhaustive(&ring, &checker, &boxes, &p);
+            assert_eq!(arcs.1, each.1, "{name} case {case}: directions checked");
+            let differ: Vec<usize> = (0..each.0.len())
+                .filter(|&i| arcs.0[i] != each.0[i])
+                .collect();
+            assert!(
+                differ.is_empty(),
+                "{name} case {case}: directions {differ:?} differ"
+            );
+            rings += 1;
+            let free = each.0.iter().filter(|&&v| v).count();
+            mixed += usize::from(free > 0 && free < each.1);
+        }
+    }
+    assert!(rings >= 50, "{rings} rings compared");
+    // Rings with both free and colliding directions: where a wrong bound would show.
+    assert!(
+        mixed >= 15,
+        "{mixed} of {rings} rings mix free and colliding directions"
+    );
+}
