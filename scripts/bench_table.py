@@ -340,6 +340,13 @@ def objects_in_order(gp):
     return sorted(gp["objects"].items(), key=lambda kv: (order.index(kv[0]) if kv[0] in order else 99, kv[0]))
 
 
+def ranking(plan):
+    """The plan's ranking metric and its full sample count, as the planner JSON names them."""
+    metric = plan.get("metric", "robust_force_closure")
+    n = plan.get("samples_per_candidate", 1000)
+    return "%s N = %d" % ({"lift_probability": "lift probability", "robust_force_closure": "RFC"}.get(metric, metric), n)
+
+
 def planner_section(gp, bplans, brescore, timings):
     """The Planner tables: times, RFC of the planned grasps, the adaptive check."""
     L = []
@@ -349,7 +356,7 @@ def planner_section(gp, bplans, brescore, timings):
     for obj, o in objs:
         if obj in PLAN_TARGET:
             g = o["plan"]["timing"]["median_s"]
-            rows.append(["whole plan on the %s (1000 candidates, RFC N = 1000, d_theta 0.001, 2 cores)" % obj,
+            rows.append(["whole plan on the %s (1000 candidates, %s, d_theta 0.001, 2 cores)" % (obj, ranking(o["plan"])),
                          fmt_t(PLAN_TARGET[obj]), fmt_t(g), met_cell(g, PLAN_TARGET[obj])[1],
                          "median of %d; runs %s" % (o["plan"]["timing"]["n"],
                                                    ", ".join(fmt_t(x) for x in o["plan"]["runs_s"]))])
@@ -396,17 +403,18 @@ def planner_section(gp, bplans, brescore, timings):
         st = p["stats"]
         g = p["timing"]["median_s"]
         tgt, met = met_cell(g, PLAN_TARGET.get(obj))
-        rows.append(["%s: whole plan, 1000 candidates, RFC N = 1000, adaptive (graspd default)" % obj, fmt_t(g),
+        n = p.get("samples_per_candidate", 1000)
+        rows.append(["%s: whole plan, 1000 candidates, %s, adaptive (graspd default)" % (obj, ranking(p)), fmt_t(g),
                      fmt_t(be.get("plan")), fmt_x(be.get("plan"), g), tgt, met,
-                     "graspd: median of %d plans (%s), %s Monte Carlo samples (%.0f %% of 1000 x %d), %d approach "
+                     "graspd: median of %d plans (%s), %s Monte Carlo samples (%.1f %% of %d x %d), %d approach "
                      "searches, 5 grasps scored with all metrics; baseline: `plan`, batched RFC, 1 run, best "
                      "grasp only" % (p["timing"]["n"], ", ".join(fmt_t(x) for x in p["runs_s"]),
-                                     format(st["samples_used"], ","), 100.0 * st["samples_used"] / max(1, 1000 * st["scored"]),
-                                     st["scored"], st["approach_searched"])])
+                                     format(st["samples_used"], ","), 100.0 * st["samples_used"] / max(1, n * st["scored"]),
+                                     n, st["scored"], st["approach_searched"])])
         if pf:
             gf = pf["timing"]["median_s"]
             tgt, met = met_cell(gf, PLAN_TARGET.get(obj))
-            rows.append(["%s: whole plan, adaptive off (every candidate N = 1000)" % obj, fmt_t(gf),
+            rows.append(["%s: whole plan, adaptive off (every candidate N = %d)" % (obj, p.get("samples_per_candidate", 1000)), fmt_t(gf),
                          fmt_t(be.get("plan")), fmt_x(be.get("plan"), gf), tgt, met,
                          "graspd: 1 run, %d approach searches" % pf["stats"]["approach_searched"]])
         loop = b_time_key(T, "full_plan 1000 candidates, per-sample-loop RFC", obj)
@@ -422,7 +430,7 @@ def planner_section(gp, bplans, brescore, timings):
                      "graspd: antipodal, %s draws; baseline: 5000-point pool, pairs drawn from it"
                      % format(st["attempts"], ",")])
         if b:
-            rows.append(["%s: scoring, per candidate (RFC N = 1000)" % obj,
+            rows.append(["%s: scoring, per candidate (%s)" % (obj, ranking(p)),
                          fmt_t(st["score_s"] / max(1, st["scored"])), fmt_t(be.get("per_candidate_mean")),
                          fmt_x(be.get("per_candidate_mean"), st["score_s"] / max(1, st["scored"])), "—", "—",
                          "graspd: adaptive scoring phase / 1000%s; baseline: batched RFC, mean"

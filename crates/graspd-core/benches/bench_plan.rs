@@ -1,7 +1,7 @@
-//! Times graspd's planner for `scripts/bench-baseline --plan`, with the report's planner
-//! settings (`PlanRequest::default()`: Sawyer gripper, 1000 candidates scored by robust force
-//! closure N = 1000, sigma 5 mm, d_theta 0.001 rad, antipodal sampler, adaptive Monte Carlo,
-//! top 5), on the reference pawn and nozzle:
+//! Times graspd's planner for `scripts/bench-baseline --plan`, with its default settings
+//! (`PlanRequest::default()`: Sawyer gripper, 1000 candidates ranked by lift probability, 64
+//! samples, d_theta 0.001 rad, antipodal sampler, adaptive Monte Carlo, top 5; the report's
+//! ranking is robust force closure, N = 1000, sigma 5 mm), on the reference pawn and nozzle:
 //!
 //! - the whole plan (`graspd_core::planner::plan`), median of `--reps` runs, and one run with
 //!   `adaptive: false` (every candidate gets the full 1000 samples); the planned grasps'
@@ -44,6 +44,7 @@ use graspd_core::metrics::{line_test, robust_force_closure, RobustParams};
 use graspd_core::planner::{
     plan, sample_candidates, PlanEvent, PlanRequest, PlanResult, SamplerKind, SamplerParams,
 };
+use graspd_core::score::Metric;
 use graspd_core::shapes;
 use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
@@ -110,6 +111,14 @@ fn stats_json(res: &PlanResult) -> Value {
         "returned": res.grasps.len(),
         "reason": res.reason.map(|r| r.message()),
     })
+}
+
+/// The Monte Carlo samples a candidate gets in full under the plan's ranking metric.
+fn ranking_samples(req: &PlanRequest) -> usize {
+    match req.metric {
+        Metric::LiftProbability => req.score.lift.samples,
+        _ => req.score.samples,
+    }
 }
 
 fn run_plan(mesh: &Mesh, req: &PlanRequest) -> (PlanResult, f64) {
@@ -623,6 +632,8 @@ fn main() {
             "triangles": mesh.triangles().len(),
             "plan": {
                 "adaptive": true,
+                "metric": req.metric.name(),
+                "samples_per_candidate": ranking_samples(&req),
                 "timing": summary(times.clone()),
                 "runs_s": times,
                 "stats": stats_json(&adaptive),
