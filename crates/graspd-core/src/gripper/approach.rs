@@ -120,7 +120,7 @@ pub struct Approach {
 /// itself eroded by `R Δ` there. If the grown boxes are free, every direction of the arc is
 /// free; if an eroded box collides (with the mesh, inside the solid, or below the plane), every
 /// direction collides; otherwise the arc is halved, down to single directions checked as
-/// they are. Arcs of [`ARC`] directions are decided in parallel.
+/// they are. Arcs of 64 directions are decided in parallel.
 pub fn ring_validity(
     ring: &Ring,
     checker: &CollisionChecker,
