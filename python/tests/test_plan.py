@@ -132,13 +132,17 @@ def test_a_raising_callback_stops_the_plan(pawn):
 
 
 def test_the_gil_is_released_while_planning(pawn):
-    """A plan in one thread while this thread keeps running Python: with the GIL held for the
-    whole plan, this loop would not advance until the plan is done."""
+    """Plans in one thread while this thread keeps running Python: with the GIL held for each
+    plan, this loop would advance only between plans (a tick or two each), not throughout."""
     done = threading.Event()
     result = {}
 
     def work():
-        result["plan"] = graspd.plan(pawn, "franka-hand", candidates=400, top=3, seed=1)
+        # Plans until a quarter of a second has passed, however fast one plan is.
+        plans, start = [], time.perf_counter()
+        while time.perf_counter() - start < 0.25:
+            plans.append(graspd.plan(pawn, "franka-hand", candidates=400, top=3, seed=len(plans)))
+        result["plans"] = plans
         done.set()
 
     th = threading.Thread(target=work)
@@ -150,11 +154,12 @@ def test_the_gil_is_released_while_planning(pawn):
         time.sleep(0.001)
     elapsed = time.perf_counter() - start
     th.join()
-    assert len(result["plan"]) == 3
-    assert elapsed > 0.05, "the plan was too quick to tell"
+    plans = result["plans"]
+    assert plans and all(len(p) == 3 for p in plans)
+    assert elapsed >= 0.25
     # About one tick per 1 ms sleep (fewer on a loaded machine): the loop ran throughout the
-    # plan; with the GIL held for the plan it would have ticked once or twice.
-    assert ticks >= 10 and ticks > elapsed / 0.001 * 0.1, (ticks, elapsed)
+    # plans; with the GIL held for each plan it would have ticked once or twice per plan.
+    assert ticks > 4 * len(plans) + 10 and ticks > elapsed / 0.001 * 0.1, (ticks, len(plans), elapsed)
 
 
 def test_plans_in_two_threads_match_sequential(pawn):
