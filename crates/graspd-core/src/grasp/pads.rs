@@ -680,6 +680,26 @@ impl Sweep {
         (planes, n)
     }
 
+    /// [`Sweep::hit_triangle`] when the touch could be nearer than `best` (m of travel), else
+    /// `None`: a triangle whose corners are all at least [`RIM_EPS`] beyond `best` ahead of the
+    /// pad face is passed over from their distances alone (the part inside the footprint is no
+    /// nearer; the slack keeps ties, decided by the full test, as they were).
+    fn hit_triangle_below(&self, mesh: &Mesh, i: u32, best: f64) -> Option<SweepHit> {
+        let tm = mesh.trimesh();
+        let t = tm.indices().get(i as usize)?;
+        let (o, ahead) = (self.pose.translation.vector, self.axes[1] * self.side);
+        let mut nearest = f64::INFINITY;
+        for &k in t {
+            let p = tm.vertices().get(k as usize)?;
+            nearest = nearest.min(ahead.dot(&(p.coords - o)));
+        }
+        // s = side (y - face_y) for a tip-frame y = axes[1] · (p - o).
+        if nearest - self.side * self.face_y >= best + RIM_EPS {
+            return None;
+        }
+        self.hit_triangle(mesh, i)
+    }
+
     /// Where the sweep first meets triangle `i` of `mesh`, if within its travel.
     fn hit_triangle(&self, mesh: &Mesh, i: u32) -> Option<SweepHit> {
         let (tri, n) = self.triangle(mesh, i)?;
@@ -740,7 +760,7 @@ impl Sweep {
         bvh.find_best(
             self.travel_max + RIM_EPS,
             |node, best| self.node_cost(node, best),
-            |leaf, _| self.hit_triangle(mesh, leaf),
+            |leaf, best| self.hit_triangle_below(mesh, leaf, best),
         )
     }
 
@@ -757,8 +777,8 @@ impl Sweep {
                     self.node_cost(node, best)
                 }
             },
-            |leaf, _| {
-                let hit = self.hit_triangle(mesh, leaf)?;
+            |leaf, best| {
+                let hit = self.hit_triangle_below(mesh, leaf, best)?;
                 if hit.s <= floor {
                     early.set(true);
                 }
