@@ -363,7 +363,9 @@ const SETTLE_STEPS: [f64; 3] = [0.1, 0.05, 0.02];
 /// a curved mesh). This follows that descent from `tip_pose`: it turns the jaws about the
 /// grasp centre (about the tip frame's x and z, the axes across the closing axis) to the
 /// neighbouring orientation of least closed width, in steps of 0.1, 0.05 and 0.02 rad, while
-/// a step narrows the jaws by more than `resist` per radian, then closes the pads there. Pads
+/// a step narrows the jaws by more than `resist` per radian, then closes the pads there (the
+/// turn undoing the last one about the tip frame's origin is not tried: it gives back the
+/// wider orientation the last one left). Pads
 /// that already bear face-on on both sides, on one squeeze line inside both friction cones,
 /// are taken as settled where they are (within the face-on angle of the width minimum).
 /// The object counts as squeezed out (not stable) when it would turn by more than `max_turn`
@@ -403,25 +405,38 @@ pub fn close_and_settle(
     let mut centre = Point3::from((a.point.coords + b.point.coords) / 2.0);
     let mut turned = 0.0;
     let mut level = 0;
+    // The turn that would undo the last one, when that one turned about the tip frame's
+    // origin: it keeps that point, so undoing it gives back the orientation before it, whose
+    // width is larger than the one it turned to, and it cannot narrow the jaws.
+    let mut undo: Option<usize> = None;
+    const TURNS: [Vector3<f64>; 4] = [
+        Vector3::new(1.0, 0.0, 0.0),
+        Vector3::new(-1.0, 0.0, 0.0),
+        Vector3::new(0.0, 0.0, 1.0),
+        Vector3::new(0.0, 0.0, -1.0),
+    ];
     while level < SETTLE_STEPS.len() {
         let step = SETTLE_STEPS[level];
         // The neighbouring orientation of least closed width, if it narrows the jaws by more
         // than the resistance: each turn is only closed far enough to know whether it beats
         // that and the best before it (the first of equals is kept).
         let enough = width - resist * step - 1e-9;
-        let mut best: Option<(f64, Isometry3<f64>, [u32; 2])> = None;
-        for axis in [Vector3::x(), -Vector3::x(), Vector3::z(), -Vector3::z()] {
+        let mut best: Option<(f64, Isometry3<f64>, [u32; 2], usize)> = None;
+        for (k, axis) in TURNS.iter().enumerate() {
+            if undo == Some(k) {
+                continue;
+            }
             let turn = nalgebra::UnitQuaternion::from_scaled_axis(pose.rotation * axis * step);
             let next = Isometry3::rotation_wrt_point(turn, centre) * pose;
-            let below = best.map_or(enough, |(w, _, _)| w.min(enough));
+            let below = best.map_or(enough, |(w, _, _, _)| w.min(enough));
             if let Some((w, t)) =
                 closed_width_below(mesh, gripper, &next, opening, below, Some(touched))
             {
-                best = Some((w, next, t));
+                best = Some((w, next, t, k));
             }
         }
         match best {
-            Some((w, next, t)) => {
+            Some((w, next, t, k)) => {
                 touched = t;
                 turned += step;
                 if turned > max_turn {
@@ -431,12 +446,18 @@ pub fn close_and_settle(
                         stable: false,
                     });
                 }
+                let origin = pose * Point3::new(0.0, 0.0, 0.0);
+                // Opposite turns are neighbours in TURNS: 0 and 1, 2 and 3.
+                undo = (centre == origin).then_some(k ^ 1);
                 pose = next;
                 width = w;
                 // The centre moves with the contacts; re-centre on the new grasp axis.
                 centre = pose * Point3::new(0.0, 0.0, 0.0);
             }
-            _ => level += 1,
+            _ => {
+                level += 1;
+                undo = None;
+            }
         }
     }
     let closure = if turned > 0.0 {
@@ -1386,6 +1407,53 @@ mod tests {
             }
         }
         assert!(compared > 100, "{compared}");
+    }
+
+    /// The settling descent skips the turn undoing its last one about the tip frame's origin:
+    /// that turn gives back the orientation it came from, and the same closed width.
+    #[test]
+    fn undoing_a_turn_about_the_tip_origin_gives_back_the_pose_and_its_width() {
+        use rand::{Rng, SeedableRng};
+        let pawn = mesh(crate::shapes::pawn());
+        let g = franka();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        let mut closed = 0;
+        for _ in 0..200 {
+            let mut r = || rng.random_range(-1.0..1.0);
+            let y = Vector3::new(1.0, 0.3 * r(), 0.3 * r()).normalize();
+            let z = Vector3::new(0.3 * r(), 0.3 * r(), -1.0);
+            let z = z - y * y.dot(&z);
+            let p = pose([0.005 * r(), 0.005 * r(), 0.03 + 0.02 * r()], y, z);
+            let origin = p * Point3::new(0.0, 0.0, 0.0);
+            for axis in [Vector3::x(), Vector3::z()] {
+                for step in SETTLE_STEPS {
+                    // As the descent turns: about the pose's own axis, at its own origin.
+                    let turn = |q: &Isometry3<f64>, sign: f64| {
+                        let t = UnitQuaternion::from_scaled_axis(q.rotation * axis * (sign * step));
+                        Isometry3::rotation_wrt_point(t, q * Point3::new(0.0, 0.0, 0.0)) * q
+                    };
+                    // The origin stays put (to rounding) ...
+                    let there = turn(&p, 1.0);
+                    assert!((there * Point3::new(0.0, 0.0, 0.0) - origin).norm() < 1e-15);
+                    // ... and turning back about it gives back the pose.
+                    let back = turn(&there, -1.0);
+                    assert!(back.rotation.angle_to(&p.rotation) < 1e-14);
+                    assert!((back.translation.vector - p.translation.vector).norm() < 1e-15);
+                    let (a, b) = (
+                        closed_width(&pawn, &g, &p, 0.08),
+                        closed_width(&pawn, &g, &back, 0.08),
+                    );
+                    match (a, b) {
+                        (Some(a), Some(b)) => {
+                            assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+                            closed += 1;
+                        }
+                        (a, b) => assert_eq!(a.is_some(), b.is_some()),
+                    }
+                }
+            }
+        }
+        assert!(closed > 300, "{closed}");
     }
 
     #[test]
