@@ -282,8 +282,11 @@ pub struct Settled {
     pub closure: PadClosure,
     /// How far the object turned relative to the jaws while settling (rad).
     pub turned: f64,
+    /// How far the object slid relative to the jaws, in the plane of the pads, while
+    /// settling (m, the length of the path).
+    pub slid: f64,
     /// Whether it settled: the width between the jaws reached a local minimum within the
-    /// largest turn, both pads bear on it face-on and friction holds the squeeze
+    /// largest turn and slide, both pads bear on it face-on and friction holds the squeeze
     /// ([`PadClosure::squeeze_holds`]).
     pub stable: bool,
 }
@@ -353,29 +356,53 @@ fn closed_width_below(
 /// Turning steps of the settling descent (rad), coarse to fine.
 const SETTLE_STEPS: [f64; 3] = [0.1, 0.05, 0.02];
 
+/// Sliding steps of the settling descent (m), coarse to fine, one per turning step.
+const SLIDE_STEPS: [f64; 3] = [0.002, 0.001, 0.0005];
+
+/// The moves of the settling descent, in the tip frame: turns about x and z (the axes across
+/// the closing axis), then slides along x and z (the plane of the pads). A move and its
+/// opposite are neighbours (`k` and `k ^ 1`).
+const MOVES: [(bool, Vector3<f64>); 8] = [
+    (true, Vector3::new(1.0, 0.0, 0.0)),
+    (true, Vector3::new(-1.0, 0.0, 0.0)),
+    (true, Vector3::new(0.0, 0.0, 1.0)),
+    (true, Vector3::new(0.0, 0.0, -1.0)),
+    (false, Vector3::new(1.0, 0.0, 0.0)),
+    (false, Vector3::new(-1.0, 0.0, 0.0)),
+    (false, Vector3::new(0.0, 0.0, 1.0)),
+    (false, Vector3::new(0.0, 0.0, -1.0)),
+];
+
 /// The squeeze of a parallel gripper settles a free object (Goldberg 1993, "Orienting
-/// polygonal parts without sensors"): the jaws push it, turning it downhill on its width
-/// between them, until the width is at a local minimum, where the squeeze holds it still
-/// (an equilibrium at a larger width is unstable: the least turn lets the jaws close
+/// polygonal parts without sensors"): the jaws push it, turning and sliding it downhill on
+/// its width between them, until the width is at a local minimum, where the squeeze holds it
+/// still (an equilibrium at a larger width is unstable: the least move lets the jaws close
 /// further). A turn that narrows the jaws by less than `resist` (m) per radian is absorbed by
 /// the pads' compliance and does not drive the object (for [`lift_probability`]:
 /// [`PATCH_TOLERANCE`] per radian; it also keeps the descent from wandering over the facets of
-/// a curved mesh). This follows that descent from `tip_pose`: it turns the jaws about the
-/// grasp centre (about the tip frame's x and z, the axes across the closing axis) to the
-/// neighbouring orientation of least closed width, in steps of 0.1, 0.05 and 0.02 rad, while
-/// a step narrows the jaws by more than `resist` per radian, then closes the pads there (the
-/// turn undoing the last one about the tip frame's origin is not tried: it gives back the
-/// wider orientation the last one left). Pads
-/// that already bear face-on on both sides, on one squeeze line inside both friction cones,
-/// are taken as settled where they are (within the face-on angle of the width minimum).
-/// The object counts as squeezed out (not stable) when it would turn by more than `max_turn`
-/// rad, or when at the end the pads do not both bear on it face-on with friction
-/// (coefficient `mu`) holding the squeeze.
+/// a curved mesh); a slide drives it only when it narrows the jaws by more than
+/// `tan(FACE_ON_ANGLE)` per metre, a slope steeper than a face-on pad complies with (a pad
+/// whose rim rests on a taper slides the object along it until the pad bears flat; one on
+/// the side of a sphere rolls it out). This follows that descent from `tip_pose`: it moves
+/// the jaws to the neighbouring configuration of least closed width, turning them about the
+/// grasp centre (about the tip frame's x and z) in steps of 0.1, 0.05 and 0.02 rad or sliding
+/// them along x and z in steps of 2, 1 and 0.5 mm, while a move narrows the jaws by more than
+/// its resistance, then closes the pads there. The move undoing the last one (a slide, or a
+/// turn about the tip frame's origin) is not tried: it gives back the wider configuration the
+/// last one left. Pads that already bear face-on on both sides, on one squeeze line inside
+/// both friction cones, are taken as settled where they are (within the face-on angle of the
+/// width minimum). The object counts as squeezed out (not stable) when it would turn by more
+/// than `max_turn` rad or slide farther than the finger is wide, or when at the end the pads
+/// do not both bear on it face-on with friction (coefficient `mu`) holding the squeeze.
+///
+/// The slides are the difference from a descent that only turns (graspd before 2026-12-22):
+/// against the MuJoCo simulator they lift lift probability's ROC AUC on every object where
+/// pads end on a rim (BENCHMARKS.md, "Settling slides").
 ///
 /// [`lift_probability`]: crate::metrics::lift_probability
 ///
 /// # Errors
-/// Those of [`close_pads`] at `tip_pose`; a turned configuration whose pads miss or start
+/// Those of [`close_pads`] at `tip_pose`; a moved configuration whose pads miss or start
 /// inside the object is not taken.
 pub fn close_and_settle(
     mesh: &Mesh,
@@ -389,45 +416,52 @@ pub fn close_and_settle(
     let (first, mut touched) = close_pads_touching(mesh, gripper, tip_pose, opening)?;
     let cos_half = mu.atan().cos();
     // Pads that already bear face-on on both sides, on one squeeze line inside both friction
-    // cones, are at the width minimum or within the face-on angle of it (the turn that would
+    // cones, are at the width minimum or within the face-on angle of it (the move that would
     // make them flush changes neither verdict): the object is settled where it is.
     if first.aligned && first.pads.iter().all(|p| p.patch.face_on) && first.squeeze_holds(cos_half)
     {
         return Ok(Settled {
             closure: first,
             turned: 0.0,
+            slid: 0.0,
             stable: true,
         });
     }
+    let slope = FACE_ON_ANGLE.tan();
+    let max_slide = gripper.finger_width;
     let mut pose = *tip_pose;
     let mut width = first.closed_opening;
     let [a, b] = first.contacts();
     let mut centre = Point3::from((a.point.coords + b.point.coords) / 2.0);
-    let mut turned = 0.0;
+    let (mut turned, mut slid) = (0.0, 0.0);
     let mut level = 0;
-    // The turn that would undo the last one, when that one turned about the tip frame's
-    // origin: it keeps that point, so undoing it gives back the orientation before it, whose
-    // width is larger than the one it turned to, and it cannot narrow the jaws.
+    // The move that would undo the last one, when it gives back the configuration before it
+    // (whose width is larger than the one the last move reached, so it cannot narrow the
+    // jaws): after a slide, or a turn about the tip frame's origin (a turn keeps the point it
+    // turns about).
     let mut undo: Option<usize> = None;
-    const TURNS: [Vector3<f64>; 4] = [
-        Vector3::new(1.0, 0.0, 0.0),
-        Vector3::new(-1.0, 0.0, 0.0),
-        Vector3::new(0.0, 0.0, 1.0),
-        Vector3::new(0.0, 0.0, -1.0),
-    ];
     while level < SETTLE_STEPS.len() {
-        let step = SETTLE_STEPS[level];
-        // The neighbouring orientation of least closed width, if it narrows the jaws by more
-        // than the resistance: each turn is only closed far enough to know whether it beats
-        // that and the best before it (the first of equals is kept).
-        let enough = width - resist * step - 1e-9;
+        let (step, d) = (SETTLE_STEPS[level], SLIDE_STEPS[level]);
+        // The neighbouring configuration of least closed width, if it narrows the jaws by
+        // more than its move's resistance: each move is only closed far enough to know
+        // whether it beats that and the best before it (the first of equals is kept).
         let mut best: Option<(f64, Isometry3<f64>, [u32; 2], usize)> = None;
-        for (k, axis) in TURNS.iter().enumerate() {
+        for (k, &(turn, axis)) in MOVES.iter().enumerate() {
             if undo == Some(k) {
                 continue;
             }
-            let turn = nalgebra::UnitQuaternion::from_scaled_axis(pose.rotation * axis * step);
-            let next = Isometry3::rotation_wrt_point(turn, centre) * pose;
+            let (next, enough) = if turn {
+                let q = nalgebra::UnitQuaternion::from_scaled_axis(pose.rotation * axis * step);
+                (
+                    Isometry3::rotation_wrt_point(q, centre) * pose,
+                    width - resist * step - 1e-9,
+                )
+            } else {
+                (
+                    pose * nalgebra::Translation3::from(axis * d),
+                    width - slope * d - 1e-9,
+                )
+            };
             let below = best.map_or(enough, |(w, _, _, _)| w.min(enough));
             if let Some((w, t)) =
                 closed_width_below(mesh, gripper, &next, opening, below, Some(touched))
@@ -438,17 +472,22 @@ pub fn close_and_settle(
         match best {
             Some((w, next, t, k)) => {
                 touched = t;
-                turned += step;
-                if turned > max_turn {
+                let turn = MOVES[k].0;
+                if turn {
+                    turned += step;
+                } else {
+                    slid += d;
+                }
+                if turned > max_turn || slid > max_slide {
                     return Ok(Settled {
                         closure: first,
                         turned,
+                        slid,
                         stable: false,
                     });
                 }
                 let origin = pose * Point3::new(0.0, 0.0, 0.0);
-                // Opposite turns are neighbours in TURNS: 0 and 1, 2 and 3.
-                undo = (centre == origin).then_some(k ^ 1);
+                undo = (!turn || centre == origin).then_some(k ^ 1);
                 pose = next;
                 width = w;
                 // The centre moves with the contacts; re-centre on the new grasp axis.
@@ -460,7 +499,7 @@ pub fn close_and_settle(
             }
         }
     }
-    let closure = if turned > 0.0 {
+    let closure = if turned > 0.0 || slid > 0.0 {
         close_pads(mesh, gripper, &pose, opening)?
     } else {
         first
@@ -469,6 +508,7 @@ pub fn close_and_settle(
     Ok(Settled {
         closure,
         turned,
+        slid,
         stable,
     })
 }
@@ -1407,6 +1447,65 @@ mod tests {
             }
         }
         assert!(compared > 100, "{compared}");
+    }
+
+    /// A solid of revolution about z (metres): a 20 mm radius body to z = 30 mm, a taper to
+    /// a 10 mm radius at z = 45 mm, and that radius to the top at 60 mm.
+    fn stepped() -> Mesh {
+        let profile = [
+            (0.0, 0.0),
+            (0.02, 0.0),
+            (0.02, 0.03),
+            (0.01, 0.045),
+            (0.01, 0.06),
+            (0.0, 0.06),
+        ];
+        mesh(crate::shapes::solid_of_revolution(&profile, 96).unwrap())
+    }
+
+    #[test]
+    fn a_pad_whose_rim_rests_on_a_taper_slides_the_object_to_the_flat_beyond() {
+        let m = stepped();
+        let g = franka();
+        // Closing along x from the side, the pads' width upright: the lower rims (z = 31 mm)
+        // rest on the taper (33.7° from upright), above the body's top edge.
+        let p = pose([0.0, 0.0, 0.041], Vector3::x(), Vector3::y());
+        let first = close_pads(&m, &g, &p, 0.06).unwrap();
+        assert!(first.pads.iter().all(|pad| !pad.patch.face_on), "{first:?}");
+        let s = close_and_settle(&m, &g, &p, 0.06, 0.5, PATCH_TOLERANCE, 0.6).unwrap();
+        // The squeeze slides the object down between the pads (the jaws up it) until the pads
+        // bear flat on the 10 mm radius: the rims at z = 45 mm or above, 14 mm up at least.
+        assert!(s.stable, "{s:?}");
+        assert!(s.closure.pads.iter().all(|pad| pad.patch.face_on));
+        assert!(
+            (s.closure.closed_opening - 0.020).abs() < 1e-4,
+            "{}",
+            s.closure.closed_opening
+        );
+        let up = (s.closure.pose.translation.vector - p.translation.vector).z;
+        assert!((0.014 - 1e-9..=0.015 + 1e-9).contains(&up), "slid up {up}");
+        assert!(
+            s.slid >= up - 1e-9 && s.slid <= g.finger_width,
+            "{}",
+            s.slid
+        );
+        assert_eq!(s.turned, 0.0);
+    }
+
+    #[test]
+    fn a_pad_on_a_cone_slides_toward_the_apex_and_the_cone_squeezes_out() {
+        // A cone of 20 mm base radius and 60 mm height (18.4° from upright), on its base.
+        let m = mesh(
+            crate::shapes::solid_of_revolution(&[(0.0, 0.0), (0.02, 0.0), (0.0, 0.06)], 96)
+                .unwrap(),
+        );
+        let g = franka();
+        let p = pose([0.0, 0.0, 0.025], Vector3::x(), Vector3::y());
+        let s = close_and_settle(&m, &g, &p, 0.06, 0.5, PATCH_TOLERANCE, 0.6).unwrap();
+        // Every slide up narrows the jaws: the object slides out farther than the finger's
+        // width, or the pads end on the tip, on their rims.
+        assert!(!s.stable, "{s:?}");
+        assert!(s.slid > 0.0);
     }
 
     /// The settling descent skips the turn undoing its last one about the tip frame's origin:

@@ -327,8 +327,8 @@ enum Outcome {
 
 /// The gripper at `pose` with `opening` closed on the object and settled: its pads' touch,
 /// or why there is none: the open gripper collides, a pad closes on nothing or starts inside
-/// (missed), the squeeze does not settle the object stably (slip), or turning it brought it
-/// against the palm (collision). The open gripper may graze the surface by up to
+/// (missed), the squeeze does not settle the object stably (slip), or turning or sliding it
+/// brought it against the palm (collision). The open gripper may graze the surface by up to
 /// [`PATCH_TOLERANCE`] (its boxes shrunk by that much), the pads' compliance, as a pad within
 /// it of the surface touches from the start ([`close_pads`](crate::grasp::close_pads)).
 ///
@@ -362,8 +362,8 @@ fn settle_at(
         return Err(Outcome::Slip);
     }
     let closure = settled.closure;
-    // Turning the object toward the palm may have brought the two together.
-    if settled.turned > 0.0 {
+    // Turning or sliding the object toward the palm may have brought the two together.
+    if settled.turned > 0.0 || settled.slid > 0.0 {
         let palm = gripper.boxes(closure.closed_opening, 0.0)[2];
         if checker.box_collides(&palm, &closure.pose).is_some() {
             return Err(Outcome::Collision);

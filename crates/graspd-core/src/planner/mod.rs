@@ -586,10 +586,10 @@ impl Planning<'_> {
                 stats.pads_missed += 1;
                 continue;
             };
-            // The squeeze settles a free object (it turns until both pads bear flat): the
-            // grasp the robot ends up holding is the settled one, so when the object turns
-            // and the gripper at the settled pose (approach path included) is free, that
-            // pose and its pads' touch are the grasp.
+            // The squeeze settles a free object (it turns and slides until both pads bear
+            // flat): the grasp the robot ends up holding is the settled one, so when the
+            // object moves and the gripper at the settled pose (approach path included) is
+            // free, that pose and its pads' touch are the grasp.
             let (pose, closure) = match close_and_settle(
                 mesh,
                 &req.gripper,
@@ -600,7 +600,7 @@ impl Planning<'_> {
                 crate::metrics::lift::MAX_TURN,
             ) {
                 Ok(s)
-                    if s.turned > 0.0
+                    if (s.turned > 0.0 || s.slid > 0.0)
                         && s.stable
                         && (s.closure.pose.rotation * Vector3::z()).dot(&up) <= 1e-12
                         && checker
