@@ -300,12 +300,12 @@ pub fn closed_width(
     opening: f64,
 ) -> Option<f64> {
     // No bound: each sweep runs to its first touch.
-    closed_width_below(mesh, gripper, tip_pose, opening, f64::INFINITY, None).map(|(w, _)| w)
+    closed_width_below(mesh, gripper, tip_pose, opening, f64::INFINITY, None).map(|(w, _, _)| w)
 }
 
-/// [`closed_width`] when it is less than `below` (m), with the triangles the pads first touch,
-/// else `None`: each finger's sweep stops as soon as it meets the surface too early for the
-/// width to get below that.
+/// [`closed_width`] when it is less than `below` (m), with the triangles the pads first touch
+/// and the touched points (tip frame), else `None`: each finger's sweep stops as soon as it
+/// meets the surface too early for the width to get below that.
 ///
 /// `hint` names a triangle per pad (those touched at a neighbouring pose): where a pad's sweep
 /// meets its hinted triangle bounds its travel from above (the first touch is the least over
@@ -319,7 +319,7 @@ fn closed_width_below(
     opening: f64,
     below: f64,
     hint: Option<[u32; 2]>,
-) -> Option<(f64, [u32; 2])> {
+) -> Option<(f64, [u32; 2], [Point3<f64>; 2])> {
     if !(opening.is_finite() && opening > 0.0) {
         return None;
     }
@@ -340,6 +340,7 @@ fn closed_width_below(
     let mut need = opening - below;
     let mut width = opening;
     let mut touched = [0; 2];
+    let mut points = [ORIGIN; 2];
     for (finger, sweep) in sweeps.iter().enumerate() {
         let rest = if finger == 0 { u1 } else { 0.0 };
         let (triangle, hit) = sweep.first_touch_beyond(mesh, need - rest)?;
@@ -349,8 +350,9 @@ fn closed_width_below(
         width -= hit.s;
         need -= hit.s;
         touched[finger] = triangle;
+        points[finger] = hit.point;
     }
-    (width < below).then_some((width, touched))
+    (width < below).then_some((width, touched, points))
 }
 
 /// Turning steps of the settling descent (rad), coarse to fine.
@@ -431,6 +433,10 @@ pub fn close_and_settle(
     let max_slide = gripper.finger_width;
     let mut pose = *tip_pose;
     let mut width = first.closed_opening;
+    // Each pad's first touch (tip frame), and whether a point lies on the pads' rectangle.
+    let mut points = first.pads.map(|p| tip_pose.inverse() * p.touch);
+    let [hw, z0, z1] = first.pad_bounds;
+    let on_pad = |q: &Point3<f64>| q.x.abs() <= hw && q.z >= z0 && q.z <= z1;
     let [a, b] = first.contacts();
     let mut centre = Point3::from((a.point.coords + b.point.coords) / 2.0);
     let (mut turned, mut slid) = (0.0, 0.0);
@@ -445,9 +451,15 @@ pub fn close_and_settle(
         // The neighbouring configuration of least closed width, if it narrows the jaws by
         // more than its move's resistance: each move is only closed far enough to know
         // whether it beats that and the best before it (the first of equals is kept).
-        let mut best: Option<(f64, Isometry3<f64>, [u32; 2], usize)> = None;
+        let mut best: Option<Neighbour> = None;
         for (k, &(turn, axis)) in MOVES.iter().enumerate() {
             if undo == Some(k) {
+                continue;
+            }
+            // A slide keeps every point's distance ahead of the pads: while both touches stay
+            // on their pads, each pad still meets its touch, so neither travels farther and
+            // the jaws cannot narrow.
+            if !turn && points.iter().all(|q| on_pad(&(q - axis * d))) {
                 continue;
             }
             let (next, enough) = if turn {
@@ -462,16 +474,29 @@ pub fn close_and_settle(
                     width - slope * d - 1e-9,
                 )
             };
-            let below = best.map_or(enough, |(w, _, _, _)| w.min(enough));
-            if let Some((w, t)) =
+            let below = best.as_ref().map_or(enough, |b| b.width.min(enough));
+            if let Some((width, touched, points)) =
                 closed_width_below(mesh, gripper, &next, opening, below, Some(touched))
             {
-                best = Some((w, next, t, k));
+                best = Some(Neighbour {
+                    width,
+                    pose: next,
+                    touched,
+                    points,
+                    k,
+                });
             }
         }
         match best {
-            Some((w, next, t, k)) => {
+            Some(Neighbour {
+                width: w,
+                pose: next,
+                touched: t,
+                points: q,
+                k,
+            }) => {
                 touched = t;
+                points = q;
                 let turn = MOVES[k].0;
                 if turn {
                     turned += step;
@@ -511,6 +536,16 @@ pub fn close_and_settle(
         slid,
         stable,
     })
+}
+
+/// A configuration next to the settling descent's current one: its closed width (m), tip
+/// pose, the triangles the pads touch and the touched points (tip frame), and its move.
+struct Neighbour {
+    width: f64,
+    pose: Isometry3<f64>,
+    touched: [u32; 2],
+    points: [Point3<f64>; 2],
+    k: usize,
 }
 
 /// A contact patch as the sweep finds it (tip frame).
@@ -1595,7 +1630,7 @@ mod tests {
             for bound in [w - 0.003, w - 1e-7, w, w + 1e-7, w + 0.003, 0.1] {
                 for hint in hints {
                     let got = closed_width_below(&pawn, &g, &p, 0.08, bound, hint)
-                        .map(|(width, _)| width);
+                        .map(|(width, _, _)| width);
                     assert_eq!(got, (w < bound).then_some(w), "width {w}, bound {bound}");
                     if got.is_some() {
                         below += 1;
