@@ -391,7 +391,8 @@ const MOVES: [(bool, Vector3<f64>); 8] = [
 /// them along x and z in steps of 2, 1 and 0.5 mm, while a move narrows the jaws by more than
 /// its resistance, then closes the pads there. The move undoing the last one (a slide, or a
 /// turn about the tip frame's origin) is not tried: it gives back the wider configuration the
-/// last one left. Pads that already bear face-on on both sides, on one squeeze line inside
+/// last one left. Nor is a slide after which both pads' touched points stay on their pads:
+/// each pad still meets its touch, so the jaws cannot narrow. Pads that already bear face-on on both sides, on one squeeze line inside
 /// both friction cones, are taken as settled where they are (within the face-on angle of the
 /// width minimum). The object counts as squeezed out (not stable) when it would turn by more
 /// than `max_turn` rad or slide farther than the finger is wide, or when at the end the pads
