@@ -1643,4 +1643,59 @@ mod tests {
         }
         assert!(below > 100 && above > 100, "{below} {above}");
     }
+
+    #[test]
+    fn a_slide_keeping_both_touches_on_their_pads_never_narrows_the_jaws() {
+        // The settling descent skips such slides; here every one is closed in full instead.
+        use rand::{Rng, SeedableRng};
+        let g = franka();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        let (mut kept, mut left, mut narrowed) = (0, 0, 0);
+        // The pawn (its base at z = 0) and a faceted sphere about the origin.
+        for (m, height) in [
+            (mesh(crate::shapes::pawn()), 0.03),
+            (mesh(crate::shapes::icosphere(0.03, 3)), 0.0),
+        ] {
+            for _ in 0..150 {
+                let mut r = || rng.random_range(-1.0..1.0);
+                let y = Vector3::new(1.0, 0.3 * r(), 0.3 * r()).normalize();
+                let z = Vector3::new(0.3 * r(), 0.3 * r(), -1.0);
+                let z = z - y * y.dot(&z);
+                let p = pose([0.005 * r(), 0.005 * r(), height + 0.02 * r()], y, z);
+                let Ok(c) = close_pads(&m, &g, &p, 0.08) else {
+                    continue;
+                };
+                let Some((w, _, points)) =
+                    closed_width_below(&m, &g, &p, 0.08, f64::INFINITY, None)
+                else {
+                    continue;
+                };
+                let [hw, z0, z1] = c.pad_bounds;
+                let on_pad = |q: &Point3<f64>| q.x.abs() <= hw && q.z >= z0 && q.z <= z1;
+                for (turn, axis) in MOVES {
+                    if turn {
+                        continue;
+                    }
+                    for d in SLIDE_STEPS {
+                        let slid = p * nalgebra::Translation3::from(axis * d);
+                        let after = closed_width(&m, &g, &slid, 0.08);
+                        if points.iter().all(|q| on_pad(&(q - axis * d))) {
+                            kept += 1;
+                            if let Some(after) = after {
+                                assert!(after >= w - 1e-12, "{after} < {w}");
+                            }
+                        } else {
+                            left += 1;
+                            narrowed += after.is_some_and(|a| a < w - 1e-9) as usize;
+                        }
+                    }
+                }
+            }
+        }
+        // Both kinds of slide occur, and one that moves a touch off its pad can narrow.
+        assert!(
+            kept > 300 && left > 300 && narrowed > 10,
+            "{kept} {left} {narrowed}"
+        );
+    }
 }
