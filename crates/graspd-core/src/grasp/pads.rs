@@ -342,8 +342,8 @@ fn closed_width_below(
     let mut touched = [0; 2];
     let mut points = [ORIGIN; 2];
     for (finger, sweep) in sweeps.iter().enumerate() {
-        let rest = if finger == 0 { u1 } else { 0.0 };
-        let (triangle, hit) = sweep.first_touch_beyond(mesh, need - rest)?;
+        let (rest, within) = if finger == 0 { (u1, u0) } else { (0.0, u1) };
+        let (triangle, hit) = sweep.first_touch_beyond(mesh, need - rest, within)?;
         if hit.s < -PATCH_TOLERANCE || hit.from_behind {
             return None;
         }
@@ -862,11 +862,13 @@ impl Sweep {
     }
 
     /// [`Sweep::first_touch`] when it lies beyond `floor` (m of travel), else `None`: the
-    /// search stops at the first touch found at or before `floor`.
-    fn first_touch_beyond(&self, mesh: &Mesh, floor: f64) -> Option<(u32, SweepHit)> {
+    /// search stops at the first touch found at or before `floor`. `within` (m) bounds the
+    /// first touch from above (a triangle met at that travel, or the travel's end): the search
+    /// starts from it, passing over whatever lies beyond.
+    fn first_touch_beyond(&self, mesh: &Mesh, floor: f64, within: f64) -> Option<(u32, SweepHit)> {
         let early = std::cell::Cell::new(false);
         let (triangle, hit) = mesh.trimesh().bvh().find_best(
-            self.travel_max + RIM_EPS,
+            within + 2.0 * RIM_EPS,
             |node, best| {
                 if early.get() {
                     f64::MAX
