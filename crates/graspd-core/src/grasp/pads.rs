@@ -392,11 +392,12 @@ const MOVES: [(bool, Vector3<f64>); 8] = [
 /// its resistance, then closes the pads there. The move undoing the last one (a slide, or a
 /// turn about the tip frame's origin) is not tried: it gives back the wider configuration the
 /// last one left. Nor is a slide after which both pads' touched points stay on their pads:
-/// each pad still meets its touch, so the jaws cannot narrow. Pads that already bear face-on on both sides, on one squeeze line inside
-/// both friction cones, are taken as settled where they are (within the face-on angle of the
-/// width minimum). The object counts as squeezed out (not stable) when it would turn by more
-/// than `max_turn` rad or slide farther than the finger is wide, or when at the end the pads
-/// do not both bear on it face-on with friction (coefficient `mu`) holding the squeeze.
+/// each pad still meets its touch, so the jaws cannot narrow. Pads that already bear face-on
+/// on both sides, on one squeeze line inside both friction cones, are taken as settled where
+/// they are (within the face-on angle of the width minimum). The object counts as squeezed
+/// out (not stable) when it would turn by more than `max_turn` rad or slide farther than the
+/// finger is wide, or when at the end the pads do not both bear on it face-on with friction
+/// (coefficient `mu`) holding the squeeze.
 ///
 /// The slides are the difference from a descent that only turns (graspd before 2026-12-22):
 /// against the MuJoCo simulator they lift lift probability's ROC AUC on every object where
@@ -435,7 +436,8 @@ pub fn close_and_settle(
     let mut pose = *tip_pose;
     let mut width = first.closed_opening;
     // Each pad's first touch (tip frame), and whether a point lies on the pads' rectangle.
-    let mut points = first.pads.map(|p| tip_pose.inverse() * p.touch);
+    let to_tip = tip_pose.inverse();
+    let mut points = first.pads.map(|p| to_tip * p.touch);
     let [hw, z0, z1] = first.pad_bounds;
     let on_pad = |q: &Point3<f64>| q.x.abs() <= hw && q.z >= z0 && q.z <= z1;
     let [a, b] = first.contacts();
