@@ -449,13 +449,21 @@ pub fn close_and_settle(
     // jaws): after a slide, or a turn about the tip frame's origin (a turn keeps the point it
     // turns about).
     let mut undo: Option<usize> = None;
+    // The move taken last: tried first, as the descent mostly goes on the way it went, so
+    // that its width bounds the other moves' closings from the start.
+    let mut last: Option<usize> = None;
     while level < SETTLE_STEPS.len() {
         let (step, d) = (SETTLE_STEPS[level], SLIDE_STEPS[level]);
         // The neighbouring configuration of least closed width, if it narrows the jaws by
         // more than its move's resistance: each move is only closed far enough to know
-        // whether it beats that and the best before it (the first of equals is kept).
+        // whether it beats that and the best before it (of equals, the first in `MOVES` is
+        // kept, whatever the order they are tried in).
         let mut best: Option<Neighbour> = None;
-        for (k, &(turn, axis)) in MOVES.iter().enumerate() {
+        let order = last
+            .into_iter()
+            .chain((0..MOVES.len()).filter(|&k| Some(k) != last));
+        for k in order {
+            let (turn, axis) = MOVES[k];
             if undo == Some(k) {
                 continue;
             }
@@ -477,7 +485,11 @@ pub fn close_and_settle(
                     width - slope * d - 1e-9,
                 )
             };
-            let below = best.as_ref().map_or(enough, |b| b.width.min(enough));
+            let below = best.as_ref().map_or(enough, |b| {
+                // An equal width wins over a best later in `MOVES`.
+                let tie = if k < b.k { b.width.next_up() } else { b.width };
+                tie.min(enough)
+            });
             if let Some((width, touched, points)) =
                 closed_width_below(mesh, gripper, &next, opening, below, Some(touched))
             {
@@ -500,6 +512,7 @@ pub fn close_and_settle(
             }) => {
                 touched = t;
                 points = q;
+                last = Some(k);
                 let turn = MOVES[k].0;
                 if turn {
                     turned += step;
