@@ -487,7 +487,7 @@ pub fn close_and_settle(
             };
             let below = best.as_ref().map_or(enough, |b| {
                 // An equal width wins over a best later in `MOVES`.
-                let tie = if k < b.k { b.width.next_up() } else { b.width };
+                let tie = if k < b.k { next_up(b.width) } else { b.width };
                 tie.min(enough)
             });
             if let Some((width, touched, points)) =
@@ -552,6 +552,20 @@ pub fn close_and_settle(
         slid,
         stable,
     })
+}
+
+/// The least `f64` above `x` (`f64::next_up`, stable since Rust 1.86, above this crate's
+/// minimum version); `x` itself when it is not finite.
+fn next_up(x: f64) -> f64 {
+    if !x.is_finite() {
+        x
+    } else if x == 0.0 {
+        f64::from_bits(1)
+    } else if x > 0.0 {
+        f64::from_bits(x.to_bits() + 1)
+    } else {
+        f64::from_bits(x.to_bits() - 1)
+    }
 }
 
 /// A configuration next to the settling descent's current one: its closed width (m), tip
@@ -1659,6 +1673,33 @@ mod tests {
             }
         }
         assert!(below > 100 && above > 100, "{below} {above}");
+    }
+
+    #[test]
+    fn next_up_is_the_least_float_above() {
+        for x in [
+            0.0,
+            -0.0,
+            1e-300,
+            0.04,
+            1.0,
+            -1.0,
+            -1e-300,
+            f64::MIN_POSITIVE,
+            -5e-324,
+        ] {
+            let y = next_up(x);
+            assert!(y > x, "{x} {y}");
+            // Nothing lies between: the midpoint rounds to one of the two.
+            let mid = x / 2.0 + y / 2.0;
+            assert!(
+                mid == x || mid == y || (x == 0.0 && mid == 0.0),
+                "{x} {y} {mid}"
+            );
+        }
+        assert_eq!(next_up(-0.0), 5e-324);
+        assert_eq!(next_up(-5e-324), -0.0);
+        assert_eq!(next_up(f64::INFINITY), f64::INFINITY);
     }
 
     #[test]
