@@ -39,7 +39,7 @@
 //!
 //! Units: metres, m², radians.
 
-use crate::gripper::{Gripper, GripperBox};
+use crate::gripper::{CollisionChecker, Gripper, GripperBox};
 use crate::mechanics::contact::Contact;
 use crate::mesh::Mesh;
 use nalgebra::{Isometry3, Point3, Vector3};
@@ -146,7 +146,9 @@ impl PadClosure {
 /// [`PoseError::Opening`] for an opening that is not positive and finite;
 /// [`PoseError::Inside`] when a finger already overlaps the surface at the opening by more
 /// than [`PATCH_TOLERANCE`] (within it, the pad's compliance, the pad touches from the start
-/// with a travel of minus the overlap), or first meets a face from behind (open wider);
+/// with a travel of minus the overlap), or first meets a face from behind (open wider),
+/// unless that finger's box shrunk by [`PATCH_TOLERANCE`] on every side is free of the mesh
+/// (its rim grazes the surface and gives: the finger closes as that shrunk box);
 /// [`PoseError::Missed`] when a finger reaches `min_opening` without touching anything.
 pub fn close_pads(
     mesh: &Mesh,
@@ -155,6 +157,50 @@ pub fn close_pads(
     opening: f64,
 ) -> Result<PadClosure, PoseError> {
     close_pads_touching(mesh, gripper, tip_pose, opening).map(|(c, _)| c)
+}
+
+/// One finger's sweep from the opening and its first touch (see the module docs). A finger
+/// whose box overlaps the surface at the start, or first meets a face from behind, only
+/// within the pads' compliance (the box shrunk by [`PATCH_TOLERANCE`] on every side is free
+/// of the mesh, as the open-gripper check of [`lift_probability`] and the simulator of the
+/// benchmarks take it) has its rim graze the surface: the compliant rim gives, and the finger
+/// closes as that shrunk box.
+///
+/// [`lift_probability`]: crate::metrics::lift_probability
+fn sweep_finger(
+    mesh: &Mesh,
+    tip_pose: &Isometry3<f64>,
+    b: &GripperBox,
+    finger: usize,
+    opening: f64,
+    travel_max: f64,
+) -> Result<(Sweep, u32, SweepHit), PoseError> {
+    let inside = |hit: &SweepHit| hit.s < -PATCH_TOLERANCE || hit.from_behind;
+    let first = |b: &GripperBox| {
+        let sweep = Sweep::new(tip_pose, b, finger, opening, travel_max);
+        let (triangle, hit) = sweep
+            .first_touch(mesh)
+            .ok_or(PoseError::Missed { finger, opening })?;
+        Ok((sweep, triangle, hit))
+    };
+    let (sweep, triangle, hit) = first(b)?;
+    if !inside(&hit) {
+        return Ok((sweep, triangle, hit));
+    }
+    let mut rim_given = *b;
+    rim_given.half_extents -= Vector3::repeat(PATCH_TOLERANCE);
+    let grazes = rim_given.half_extents.min() > 0.0
+        && CollisionChecker::new(mesh, None)
+            .box_collides(&rim_given, tip_pose)
+            .is_none();
+    if !grazes {
+        return Err(PoseError::Inside { finger });
+    }
+    let (sweep, triangle, hit) = first(&rim_given)?;
+    if inside(&hit) {
+        return Err(PoseError::Inside { finger });
+    }
+    Ok((sweep, triangle, hit))
 }
 
 /// [`close_pads`] with the index of the triangle each pad first touched.
@@ -170,13 +216,7 @@ fn close_pads_touching(
     let boxes = gripper.boxes(opening, 0.0);
     let travel_max = ((opening - gripper.min_opening.max(0.0)) / 2.0).max(0.0);
     let close = |finger: usize, b: &GripperBox| -> Result<(PadContact, u32), PoseError> {
-        let sweep = Sweep::new(tip_pose, b, finger, opening, travel_max);
-        let (triangle, hit) = sweep
-            .first_touch(mesh)
-            .ok_or(PoseError::Missed { finger, opening })?;
-        if hit.s < -PATCH_TOLERANCE || hit.from_behind {
-            return Err(PoseError::Inside { finger });
-        }
+        let (sweep, triangle, hit) = sweep_finger(mesh, tip_pose, b, finger, opening, travel_max)?;
         let travel = hit.s;
         let dir = tip_pose.rotation * Vector3::new(0.0, sweep.side, 0.0);
         // The object's outward contact normal: the pad's own (reversed) where the pad's face
@@ -1421,6 +1461,52 @@ mod tests {
         assert!(matches!(
             close_pads(&m, &g, &p, 0.0488),
             Err(PoseError::Inside { .. })
+        ));
+    }
+
+    #[test]
+    fn a_finger_grazing_a_post_within_the_compliance_closes_narrower() {
+        // The 5 x 4 x 6 cm box, closed across x at half height, and a 1 x 2 x 6 cm post
+        // beside finger 0 (x from -5 to -4 cm), reaching `graze` m into the finger's side
+        // (world y = tip x; the finger spans |y| <= 1 cm).
+        let with_post = |graze: f64| {
+            let main = box_mesh(Vector3::new(0.05, 0.04, 0.06));
+            let post = moved(
+                box_mesh(Vector3::new(0.01, 0.02, 0.06)),
+                Vector3::new(-0.045, 0.02 - graze, 0.0),
+            );
+            let n = main.vertices.len() as u32;
+            mesh(RawMesh {
+                vertices: main
+                    .vertices
+                    .iter()
+                    .chain(&post.vertices)
+                    .copied()
+                    .collect(),
+                triangles: main
+                    .triangles
+                    .iter()
+                    .copied()
+                    .chain(post.triangles.iter().map(|t| t.map(|i| i + n)))
+                    .collect(),
+            })
+        };
+        let g = franka();
+        let p = pose([0.0, 0.0, 0.03], Vector3::x(), -Vector3::z());
+        // 0.3 mm: the finger's rim gives; it closes on the box as a finger 0.5 mm smaller on
+        // every side (1.9 cm across, its length cut by the box top: 3.85 cm of it).
+        let c = close_pads(&with_post(0.0003), &g, &p, 0.07).unwrap();
+        assert!((c.closed_opening - 0.05).abs() < 1e-9, "{c:?}");
+        let widths = [0.019 * 0.0385, 0.02 * 0.039];
+        for (pad, area) in c.pads.iter().zip(widths) {
+            assert!((pad.travel - 0.01).abs() < 1e-9, "{pad:?}");
+            assert!(pad.patch.face_on);
+            assert!((pad.patch.area - area).abs() < 1e-9, "{}", pad.patch.area);
+        }
+        // 1 mm, twice the compliance: finger 0 starts inside the post.
+        assert!(matches!(
+            close_pads(&with_post(0.001), &g, &p, 0.07),
+            Err(PoseError::Inside { finger: 0 })
         ));
     }
 
