@@ -220,24 +220,39 @@ class Bench:
 
     def score(self, mesh: str, grasps: list, keep: list, mass: float, tmp: str):
         """{label: [value or None per grasp]} (sign applied; None = unresolved) and the
-        score results of the first run (for the collision check), by original index."""
+        score results of the first run (for the collision check), by original index.
+
+        Every grasp of the set goes into one file, the unresolved ones too (`score` reports
+        their errors and goes on, exit code 2): `score` seeds grasp i's Monte Carlo with
+        seed + i, so each grasp keeps its seed whichever others resolve, and a change to
+        graspd that resolves more grasps does not re-seed the rest."""
         path = os.path.join(tmp, "score.json")
-        write_json(path, {"grasps": [grasps[i] for i in keep]})
+        write_json(path, {"grasps": grasps})
         groups: dict[tuple, list[MetricSpec]] = {}
         for m in self.metrics:
             groups.setdefault(tuple(m.flags), []).append(m)
         values = {m.label: [None] * len(grasps) for m in self.metrics}
         first = {}
+        wanted = set(keep)
         for flags, specs in groups.items():
             names = sorted({m.metric for m in specs})
             cmd = [self.graspd, "score", "--mesh", mesh, "--grasps", path, "--metrics",
                    ",".join(names)] + self.score_flags(mass) + list(flags) + ["--json"]
-            p = self.r.run(cmd)
+            p = self.r.run(cmd, check=False)
+            if p.returncode not in (0, 2):
+                raise SystemExit(f"bench-sim: graspd score failed (exit {p.returncode}): {p.stderr.strip()}")
             res = json.loads(p.stdout)["results"]
-            if len(res) != len(keep):
-                raise SystemExit(f"bench-sim: graspd score returned {len(res)} results for {len(keep)} grasps")
+            if len(res) != len(grasps):
+                raise SystemExit(f"bench-sim: graspd score returned {len(res)} results for {len(grasps)} grasps")
             for r in res:
-                i = keep[r["index"]]
+                i = r["index"]
+                if "error" in r:
+                    if i in wanted:
+                        raise SystemExit(f"bench-sim: graspd score could not score grasp {i} with "
+                                         f"{','.join(names)}: {r['error']['message']}")
+                    continue
+                if i not in wanted:
+                    continue
                 first.setdefault(i, r)
                 for m in specs:
                     v = as_value(r.get(m.metric))
