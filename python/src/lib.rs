@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 use graspd_core::grasp::{GraspError, GraspSpec};
 use graspd_core::gripper::GripperError;
 use graspd_core::mesh::{LoadOptions, Mesh, MeshError, MeshFormat, RawMesh, RepairOptions, Units};
-use graspd_core::planner::{PlanError, PlanEvent, PlanRequest};
+use graspd_core::planner::{PlanError, PlanEvent, PlanPhase, PlanRequest};
 use graspd_core::score::{score_spec, GraspScore, ScoreSettings, SettingsError};
 use nalgebra::Point3;
 use pyo3::prelude::*;
@@ -373,10 +373,61 @@ fn score(py: Python<'_>, mesh: &PyMesh, request_json: &str) -> PyResult<String> 
 /// phase's last progress are always handed on).
 const PROGRESS_INTERVAL: Duration = Duration::from_millis(20);
 
+/// The progress events handed to a Python callback: at most one per [`PROGRESS_INTERVAL`],
+/// but a phase's last progress always. A progress held back is kept, and handed on before the
+/// next event of another phase, a grasp event, or the end of the plan: a phase need not end
+/// with `done == total` (adaptive scoring stops sampling the losers), so its last progress is
+/// known only once something else comes.
+struct Throttle {
+    last: Instant,
+    held: Option<(PlanPhase, String)>,
+}
+
+impl Throttle {
+    fn new() -> Self {
+        Throttle {
+            last: Instant::now() - PROGRESS_INTERVAL,
+            held: None,
+        }
+    }
+
+    /// The events' JSON to hand on now, in order, for event `e`.
+    fn admit(&mut self, e: &PlanEvent) -> Vec<String> {
+        let Ok(json) = serde_json::to_string(e) else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        match e {
+            PlanEvent::Progress { phase, done, total } => {
+                if self.held.as_ref().is_some_and(|(p, _)| p != phase) {
+                    out.extend(self.held.take().map(|(_, j)| j));
+                }
+                if done < total && self.last.elapsed() < PROGRESS_INTERVAL {
+                    self.held = Some((*phase, json));
+                    return out;
+                }
+                self.held = None;
+                self.last = Instant::now();
+                out.push(json);
+            }
+            PlanEvent::Grasp(_) => {
+                out.extend(self.held.take().map(|(_, j)| j));
+                out.push(json);
+            }
+        }
+        out
+    }
+
+    /// The progress held back, if any (at the end of the plan).
+    fn finish(&mut self) -> Option<String> {
+        self.held.take().map(|(_, j)| j)
+    }
+}
+
 /// Plans grasps on `mesh`: `request_json` is a `PlanRequest` (every field optional); returns
 /// the `PlanResult` JSON. `on_event`, when given, is called with each event's JSON (progress,
-/// throttled; each grasp as soon as it is final) from the planner's threads; if it raises,
-/// the plan is cancelled and the exception re-raised here.
+/// throttled, see [`Throttle`]; each grasp as soon as it is final) from the planner's threads;
+/// if it raises, the plan is cancelled and the exception re-raised here.
 #[pyfunction]
 #[pyo3(signature = (mesh, request_json, on_event = None))]
 fn plan(
@@ -390,32 +441,37 @@ fn plan(
     let mesh = mesh.inner.clone();
     let cancel = AtomicBool::new(false);
     let raised: Mutex<Option<PyErr>> = Mutex::new(None);
-    let last = Mutex::new(Instant::now() - PROGRESS_INTERVAL);
+    let throttle = Mutex::new(Throttle::new());
+    let call = |json: String| {
+        let Some(cb) = &on_event else { return };
+        if cancel.load(Ordering::Relaxed) {
+            return;
+        }
+        Python::attach(|py| {
+            if let Err(err) = cb.call1(py, (json,)) {
+                cancel.store(true, Ordering::Relaxed);
+                let mut slot = raised.lock().unwrap_or_else(|p| p.into_inner());
+                slot.get_or_insert(err);
+            }
+        });
+    };
     let result = py.detach(|| {
         let forward = |e: &PlanEvent| {
-            let Some(cb) = &on_event else { return };
-            if cancel.load(Ordering::Relaxed) {
+            if on_event.is_none() || cancel.load(Ordering::Relaxed) {
                 return;
             }
-            if let PlanEvent::Progress { done, total, .. } = e {
-                let mut last = last.lock().unwrap_or_else(|p| p.into_inner());
-                if done < total && last.elapsed() < PROGRESS_INTERVAL {
-                    return;
-                }
-                *last = Instant::now();
+            // Held while calling back, so that the events keep their order.
+            let mut throttle = throttle.lock().unwrap_or_else(|p| p.into_inner());
+            for json in throttle.admit(e) {
+                call(json);
             }
-            let Ok(json) = serde_json::to_string(e) else {
-                return;
-            };
-            Python::attach(|py| {
-                if let Err(err) = cb.call1(py, (json,)) {
-                    cancel.store(true, Ordering::Relaxed);
-                    let mut slot = raised.lock().unwrap_or_else(|p| p.into_inner());
-                    slot.get_or_insert(err);
-                }
-            });
         };
-        graspd_core::planner::plan(&mesh, &req, &forward, &cancel)
+        let result = graspd_core::planner::plan(&mesh, &req, &forward, &cancel);
+        let held = throttle.lock().unwrap_or_else(|p| p.into_inner()).finish();
+        if let Some(json) = held {
+            call(json);
+        }
+        result
     });
     if let Some(err) = raised.into_inner().unwrap_or_else(|p| p.into_inner()) {
         return Err(err);
