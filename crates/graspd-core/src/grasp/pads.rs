@@ -34,8 +34,10 @@
 //! where both can press — the centre of the overlap of their pressing regions seen along the
 //! axis (a face-on pad's patch bounds, an edge pad's touched point). Each pad's contact is
 //! that line's point on the pad, with the pad's normal (face-on) or the surface's contact
-//! normal (edge). When the regions do not overlap, the contacts are the regions' nearest
-//! points and the line between them leaves the closing axis.
+//! normal (edge); on a face-on pad, where the line meets the surface, or the pad face itself
+//! where the line runs through a hole in the patch (a ring's end face). When the regions do
+//! not overlap, the contacts are the regions' nearest points and the line between them
+//! leaves the closing axis.
 //!
 //! Units: metres, m², radians.
 
@@ -284,8 +286,10 @@ fn close_pads_touching(
     };
     // A face-on pad presses where the squeeze line meets the surface: from the line's point
     // on the pad face, along the closing axis toward the object (a compliant pad tilted by
-    // up to the face-on angle bears there); the first touch when the line meets nothing
-    // within the reach of that tilt.
+    // up to the face-on angle bears there). Where the line meets nothing within the reach of
+    // that tilt (it runs through a hole or a groove of the patch: a ring's end face, two
+    // ribs), the patch's pressure is centred there all the same, and the contact is the
+    // line's point on the pad face: the squeeze stays on the line.
     let reach = PATCH_TOLERANCE
         + boxes[0].half_extents.x.max(boxes[0].half_extents.z) * FACE_ON_ANGLE.tan();
     for (pad, (x, z)) in pads.iter_mut().zip(at) {
@@ -293,9 +297,10 @@ fn close_pads_touching(
             let dir = pad.contact.normal;
             let inward = tip_pose.rotation * Vector3::new(0.0, -pad.face_y.signum(), 0.0);
             let start = tip_pose * Point3::new(x, pad.face_y, z) - inward * PATCH_TOLERANCE;
+            let on_face = tip_pose * Point3::new(x, pad.face_y, z);
             let point = mesh
                 .cast_ray(&start, &inward, PATCH_TOLERANCE + reach)
-                .map_or(pad.touch, |hit| hit.point);
+                .map_or(on_face, |hit| hit.point);
             pad.contact = Contact::new(point, dir);
         }
     }
@@ -1508,6 +1513,34 @@ mod tests {
             close_pads(&with_post(0.001), &g, &p, 0.07),
             Err(PoseError::Inside { finger: 0 })
         ));
+    }
+
+    #[test]
+    fn a_ring_squeezed_across_its_end_faces_is_held_on_the_axis_through_its_hole() {
+        // A ring (radii 8 and 30 mm, 30 mm high, on z = 0) closed along its axis, approached
+        // along x with the grasp centre 18 mm off the axis: each pad (y from -10 to 10 mm, x
+        // from -27 to +27 mm) lies on the end face all round the hole, and the centre of
+        // its patch's bounds, on the axis, is over the hole.
+        let ring = crate::shapes::revolve_closed_profile(
+            &[(0.008, 0.0), (0.03, 0.0), (0.03, 0.03), (0.008, 0.03)],
+            64,
+        )
+        .unwrap();
+        let m = mesh(ring);
+        let g = franka();
+        let p = pose([0.018, 0.0, 0.015], Vector3::z(), Vector3::x());
+        let c = close_pads(&m, &g, &p, 0.04).unwrap();
+        assert!(c.aligned, "{c:?}");
+        assert!((c.closed_opening - 0.03).abs() < 1e-9, "{c:?}");
+        for (pad, (z, n)) in c.pads.iter().zip([(0.0, -1.0), (0.03, 1.0)]) {
+            assert!(pad.patch.face_on, "{pad:?}");
+            // On the axis, in the plane of the end face: the squeeze runs along the axis.
+            let q = pad.contact.point;
+            assert!(q.x.abs() < 1e-9 && q.y.abs() < 1e-9, "{q:?}");
+            assert!((q.z - z).abs() < 1e-9, "{q:?}");
+            assert!((pad.contact.normal - Vector3::new(0.0, 0.0, n)).norm() < 1e-9);
+        }
+        assert!(c.squeeze_holds(0.5f64.atan().cos()));
     }
 
     #[test]
