@@ -180,6 +180,7 @@ fn lift(l: LiftProbability) -> proto::LiftProbability {
             collision: l.failures.collision as u64,
             missed: l.failures.missed as u64,
             slip: l.failures.slip as u64,
+            thrown: l.failures.thrown as u64,
             load: l.failures.load as u64,
         }),
     }

@@ -334,6 +334,58 @@ pub struct Settled {
     /// largest turn and slide, both pads bear on it face-on and friction holds the squeeze
     /// ([`PadClosure::squeeze_holds`]).
     pub stable: bool,
+    /// A jump of the closed width along the descent's path larger than the `throw` of
+    /// [`close_and_settle`] (m), or 0 when there is none: where a touched feature leaves its
+    /// pad over the border with no other part of the object within that distance behind it,
+    /// the jaws close freely by this much, one pad pushing the object with nothing opposite,
+    /// before the pads meet it again. The descent stops at the first such jump (the object is
+    /// thrown; `stable` is false). Found by bisecting each move the descent takes
+    /// ([`JUMP_BISECTIONS`] halvings, where the width falls by more than `throw`): a width
+    /// that falls continuously (a pad's rim sliding down a taper, a box turning flush)
+    /// falls less with each halving, a jump does not.
+    pub free_travel: f64,
+}
+
+/// Halvings of a settling move by which [`Settled::free_travel`] is resolved: a jump in the
+/// closed width is told from a continuous fall over 1/16 of a move (6 mrad of the coarsest
+/// turn, 0.125 mm of the coarsest slide; a continuous fall of 2 mm over either would take a
+/// slope of 16:1 under a rim, or a lever of 0.3 m).
+pub const JUMP_BISECTIONS: u32 = 4;
+
+/// A jump of the closed width larger than `throw` (m) along the path `at(t)`, `t` in [0, 1],
+/// whose ends have the closed widths `w0` and `w1`, or 0: the interval is halved where the
+/// width falls by more than `throw` across it, [`JUMP_BISECTIONS`] times at most, and a fall
+/// of more than `throw` across a smallest interval is a jump (the first found is returned).
+/// Points of the path where the pads do not both close count as no information.
+fn width_jump(
+    mesh: &Mesh,
+    gripper: &Gripper,
+    opening: f64,
+    at: impl Fn(f64) -> Isometry3<f64>,
+    (w0, w1): (f64, f64),
+    throw: f64,
+    hint: [u32; 2],
+) -> f64 {
+    let mut stack = vec![(0.0, w0, 1.0, w1, 0u32)];
+    while let Some((a, wa, b, wb, depth)) = stack.pop() {
+        let fall = wa - wb;
+        if fall <= throw {
+            continue;
+        }
+        if depth == JUMP_BISECTIONS {
+            return fall;
+        }
+        let mid = (a + b) / 2.0;
+        // The triangles touched at the move's start bound each pad's travel.
+        let Some((wm, _, _)) =
+            closed_width_below(mesh, gripper, &at(mid), opening, f64::INFINITY, Some(hint))
+        else {
+            continue;
+        };
+        stack.push((mid, wm, b, wb, depth + 1));
+        stack.push((a, wa, mid, wm, depth + 1));
+    }
+    0.0
 }
 
 /// The separation of the pad faces once both fingers touch (m), or `None` when a finger
@@ -442,7 +494,9 @@ const MOVES: [(bool, Vector3<f64>); 8] = [
 /// they are (within the face-on angle of the width minimum). The object counts as squeezed
 /// out (not stable) when it would turn by more than `max_turn` rad or slide farther than the
 /// finger is wide, or when at the end the pads do not both bear on it face-on with friction
-/// (coefficient `mu`) holding the squeeze.
+/// (coefficient `mu`) holding the squeeze, or when a move lets the jaws close freely by more
+/// than `throw` (m; [`Settled::free_travel`]: a touched feature left its pad with nothing
+/// behind it, and the object is thrown, not settled).
 ///
 /// The slides are the difference from a descent that only turns (graspd before 2026-12-22):
 /// against the MuJoCo simulator they lift lift probability's ROC AUC on every object where
@@ -453,6 +507,7 @@ const MOVES: [(bool, Vector3<f64>); 8] = [
 /// # Errors
 /// Those of [`close_pads`] at `tip_pose`; a moved configuration whose pads miss or start
 /// inside the object is not taken.
+#[allow(clippy::too_many_arguments)]
 pub fn close_and_settle(
     mesh: &Mesh,
     gripper: &Gripper,
@@ -461,6 +516,7 @@ pub fn close_and_settle(
     mu: f64,
     resist: f64,
     max_turn: f64,
+    throw: f64,
 ) -> Result<Settled, PoseError> {
     let (first, mut touched) = close_pads_touching(mesh, gripper, tip_pose, opening)?;
     let cos_half = mu.atan().cos();
@@ -474,6 +530,7 @@ pub fn close_and_settle(
             turned: 0.0,
             slid: 0.0,
             stable: true,
+            free_travel: 0.0,
         });
     }
     let slope = FACE_ON_ANGLE.tan();
@@ -555,7 +612,35 @@ pub fn close_and_settle(
                 points: q,
                 k,
             }) => {
+                let hint = touched;
                 touched = t;
+                // While both touched points stay on their pads the jaws cannot close past
+                // them: the width can only jump where one leaves its pad.
+                let inv_next = next.inverse();
+                if !points.iter().all(|p| on_pad(&(inv_next * (pose * p)))) {
+                    let (from, pivot) = (pose, centre);
+                    let (turn, axis) = MOVES[k];
+                    let at = |t: f64| {
+                        if turn {
+                            let q = nalgebra::UnitQuaternion::from_scaled_axis(
+                                from.rotation * axis * (step * t),
+                            );
+                            Isometry3::rotation_wrt_point(q, pivot) * from
+                        } else {
+                            from * nalgebra::Translation3::from(axis * (d * t))
+                        }
+                    };
+                    let jump = width_jump(mesh, gripper, opening, at, (width, w), throw, hint);
+                    if jump > 0.0 {
+                        return Ok(Settled {
+                            closure: first,
+                            turned,
+                            slid,
+                            stable: false,
+                            free_travel: jump,
+                        });
+                    }
+                }
                 points = q;
                 last = Some(k);
                 let turn = MOVES[k].0;
@@ -570,6 +655,7 @@ pub fn close_and_settle(
                         turned,
                         slid,
                         stable: false,
+                        free_travel: 0.0,
                     });
                 }
                 let origin = pose * Point3::new(0.0, 0.0, 0.0);
@@ -596,6 +682,7 @@ pub fn close_and_settle(
         turned,
         slid,
         stable,
+        free_travel: 0.0,
     })
 }
 
@@ -1658,7 +1745,7 @@ mod tests {
         let p = pose([0.0, 0.0, 0.041], Vector3::x(), Vector3::y());
         let first = close_pads(&m, &g, &p, 0.06).unwrap();
         assert!(first.pads.iter().all(|pad| !pad.patch.face_on), "{first:?}");
-        let s = close_and_settle(&m, &g, &p, 0.06, 0.5, PATCH_TOLERANCE, 0.6).unwrap();
+        let s = close_and_settle(&m, &g, &p, 0.06, 0.5, PATCH_TOLERANCE, 0.6, 0.002).unwrap();
         // The squeeze slides the object down between the pads (the jaws up it) until the pads
         // bear flat on the 10 mm radius: the rims at z = 45 mm or above, 14 mm up at least.
         assert!(s.stable, "{s:?}");
@@ -1676,6 +1763,60 @@ mod tests {
             s.slid
         );
         assert_eq!(s.turned, 0.0);
+        // The rims slide along the taper, touching it all the way: the width falls
+        // continuously, with no free travel of the jaws.
+        assert_eq!(s.free_travel, 0.0);
+    }
+
+    #[test]
+    fn pads_slipping_off_a_shoulder_close_freely_onto_the_neck() {
+        // A 20 mm radius body with a 1 mm 45° bevel at its top edge (z = 30-31 mm), a flat
+        // shoulder and a 10 mm neck above it.
+        let profile = [
+            (0.0, 0.0),
+            (0.02, 0.0),
+            (0.02, 0.03),
+            (0.019, 0.031),
+            (0.01, 0.031),
+            (0.01, 0.06),
+            (0.0, 0.06),
+        ];
+        let m = mesh(crate::shapes::solid_of_revolution(&profile, 96).unwrap());
+        let g = franka();
+        // The pads' width upright, their lower rims (z = 30.5 mm) on the bevel.
+        let p = pose([0.0, 0.0, 0.0405], Vector3::x(), Vector3::y());
+        let first = close_pads(&m, &g, &p, 0.06).unwrap();
+        assert!(
+            (first.closed_opening - 0.039).abs() < 2e-4,
+            "{}",
+            first.closed_opening
+        );
+        // Sliding the jaws up, the rims ride the bevel to its top edge (radius 19 mm), then
+        // nothing is under the pads until the neck: the jaws close freely by 2 x 9 mm, and
+        // the object is thrown, not settled.
+        let s = close_and_settle(&m, &g, &p, 0.06, 0.5, PATCH_TOLERANCE, 0.6, 0.002).unwrap();
+        assert!(!s.stable, "{s:?}");
+        assert!(
+            (s.free_travel - 0.018).abs() < 4e-4,
+            "free travel {}",
+            s.free_travel
+        );
+        // The widths either side of the edge, closed directly: 38 mm with the rims just
+        // below it, the neck's 20 mm just above.
+        let at = |dz: f64| Isometry3::translation(0.0, 0.0, dz) * p;
+        let below = closed_width(&m, &g, &at(0.0004), 0.06).unwrap();
+        let above = closed_width(&m, &g, &at(0.0006), 0.06).unwrap();
+        assert!((below - 0.0382).abs() < 3e-4, "{below}");
+        assert!((above - 0.020).abs() < 2e-4, "{above}");
+        // A throw larger than the jump is none: the descent goes on to the neck.
+        let s = close_and_settle(&m, &g, &p, 0.06, 0.5, PATCH_TOLERANCE, 0.6, 0.02).unwrap();
+        assert_eq!(s.free_travel, 0.0);
+        assert!(s.stable, "{s:?}");
+        assert!(
+            (s.closure.closed_opening - 0.020).abs() < 2e-4,
+            "{}",
+            s.closure.closed_opening
+        );
     }
 
     #[test]
@@ -1687,7 +1828,7 @@ mod tests {
         );
         let g = franka();
         let p = pose([0.0, 0.0, 0.025], Vector3::x(), Vector3::y());
-        let s = close_and_settle(&m, &g, &p, 0.06, 0.5, PATCH_TOLERANCE, 0.6).unwrap();
+        let s = close_and_settle(&m, &g, &p, 0.06, 0.5, PATCH_TOLERANCE, 0.6, 0.002).unwrap();
         // Every slide up narrows the jaws: the object slides out farther than the finger's
         // width, or the pads end on the tip, on their rims.
         assert!(!s.stable, "{s:?}");

@@ -8,7 +8,10 @@
 //! 1. the open gripper (fingers at the grasp's opening, palm) is free of the mesh and the
 //!    support plane, but for grazes within the pads' compliance ([`crate::grasp::PATCH_TOLERANCE`]);
 //! 2. both pads close on the object ([`close_pads`](crate::grasp::close_pads)): each finger
-//!    sweeps to its first touch;
+//!    sweeps to its first touch; the squeeze settles it ([`close_and_settle`]) stably, and
+//!    without throwing it: no touched feature leaves its pad with the jaws then closing
+//!    freely by more than [`LiftParams::THROW_TRAVEL`] (one pad pushing the object with the
+//!    whole grip force and nothing opposite);
 //! 3. the pads **hold** it ([`hold`]): squeezed with the gripper's grip force, the pad contacts
 //!    resist gravity and each disturbance of the shake set within friction.
 //!
@@ -103,6 +106,20 @@ impl LiftParams {
     pub const SOFT_RADIUS: f64 = 0.002;
     /// Default sample count.
     pub const SAMPLES: usize = 64;
+    /// The largest free travel of the jaws while the squeeze settles the object (m, 2 mm):
+    /// beyond it, the object is thrown, not caught. When a touched feature leaves its pad over
+    /// the border as the object turns or slides, with nothing else of the object within the
+    /// pads' compliance behind it ([`Settled::free_travel`]), the other pad pushes the object
+    /// with the whole grip force `F` and nothing opposite until the jaws meet it again: it
+    /// gains up to `F δ` of kinetic energy over the free travel `δ` (0.14 J at 70 N and 2 mm,
+    /// 3.4 m/s for a 24 g pawn) and leaves the hand. Shorter jumps are taken up by the
+    /// elastomer pads, which deform by about their soft contact radius
+    /// ([`LiftParams::SOFT_RADIUS`], the same 2 mm) under the grip force. The value is that
+    /// radius, the same for every object and gripper (BENCHMARKS.md gives the AUCs at 1 and
+    /// 3 mm too).
+    ///
+    /// [`Settled::free_travel`]: crate::grasp::Settled::free_travel
+    pub const THROW_TRAVEL: f64 = 0.002;
 }
 
 /// Why a sample failed (counts over the samples).
@@ -117,6 +134,9 @@ pub struct LiftFailures {
     pub slip: usize,
     /// A disturbance of the shake set (or gravity) exceeded the pads' friction.
     pub load: usize,
+    /// While the squeeze settled the object, a touched point left its pad and the jaws closed
+    /// freely by more than [`LiftParams::THROW_TRAVEL`]: the object is thrown.
+    pub thrown: usize,
 }
 
 /// Result of [`lift_probability`].
@@ -323,11 +343,13 @@ enum Outcome {
     Missed,
     Slip,
     Load,
+    Thrown,
 }
 
 /// The gripper at `pose` with `opening` closed on the object and settled: its pads' touch,
 /// or why there is none: the open gripper collides, a pad closes on nothing or starts inside
-/// (missed), the squeeze does not settle the object stably (slip), or turning or sliding it
+/// (missed), the squeeze does not settle the object stably (slip), settling it let the jaws
+/// close freely by more than [`LiftParams::THROW_TRAVEL`] (thrown), or turning or sliding it
 /// brought it against the palm (collision). The open gripper may graze the surface by up to
 /// [`PATCH_TOLERANCE`] (its boxes shrunk by that much), the pads' compliance, as a pad within
 /// it of the surface touches from the start ([`close_pads`](crate::grasp::close_pads)).
@@ -356,8 +378,12 @@ fn settle_at(
         p.mu,
         crate::grasp::PATCH_TOLERANCE,
         MAX_TURN,
+        LiftParams::THROW_TRAVEL,
     )
     .map_err(|_| Outcome::Missed)?;
+    if settled.free_travel > 0.0 {
+        return Err(Outcome::Thrown);
+    }
     if !settled.stable {
         return Err(Outcome::Slip);
     }
@@ -407,6 +433,7 @@ fn tally(outcomes: impl Iterator<Item = Outcome>) -> (usize, LiftFailures) {
             Outcome::Missed => f.missed += 1,
             Outcome::Slip => f.slip += 1,
             Outcome::Load => f.load += 1,
+            Outcome::Thrown => f.thrown += 1,
         }
     }
     (ok, f)
@@ -418,6 +445,7 @@ fn add(a: LiftFailures, b: LiftFailures) -> LiftFailures {
         missed: a.missed + b.missed,
         slip: a.slip + b.slip,
         load: a.load + b.load,
+        thrown: a.thrown + b.thrown,
     }
 }
 
@@ -629,6 +657,44 @@ mod tests {
         // Narrower than the box: the open gripper collides.
         let r = lift_probability(&m, &checker, &franka(), &pose, 0.04, &p);
         assert_eq!(r.failures.collision, 64);
+    }
+
+    #[test]
+    fn pads_that_slip_off_a_shoulder_throw_the_object() {
+        // A 20 mm radius body with a 1 mm 45° bevel at its top edge and a 10 mm neck above
+        // (the settling test of grasp/pads.rs): the pads' lower rims on the bevel slide off
+        // it and the jaws close freely by 18 mm onto the neck.
+        let profile = [
+            (0.0, 0.0),
+            (0.02, 0.0),
+            (0.02, 0.03),
+            (0.019, 0.031),
+            (0.01, 0.031),
+            (0.01, 0.06),
+            (0.0, 0.06),
+        ];
+        let m = Mesh::from_raw(
+            crate::shapes::solid_of_revolution(&profile, 96).unwrap(),
+            &RepairOptions::default(),
+        )
+        .unwrap();
+        // Closing along x, approaching along y: the pads' width upright.
+        let rot = Matrix3::from_columns(&[Vector3::z(), Vector3::x(), Vector3::y()]);
+        let pose = Isometry3::from_parts(
+            Translation3::new(0.0, 0.0, 0.0405),
+            UnitQuaternion::from_matrix(&rot),
+        );
+        let checker = CollisionChecker::new(&m, None);
+        let mut p = params(&m, 0.05);
+        p.sigma = 0.0;
+        p.rotation_sigma = 0.0;
+        let r = lift_probability(&m, &checker, &franka(), &pose, 0.06, &p);
+        assert_eq!((r.successes, r.failures.thrown), (0, 64), "{r:?}");
+        assert_eq!(nominal_lift(&m, &checker, &franka(), &pose, 0.06, &p), 0.0);
+        // Higher, the pads close on the neck alone and hold it.
+        let up = Isometry3::translation(0.0, 0.0, 0.01) * pose;
+        let r = lift_probability(&m, &checker, &franka(), &up, 0.06, &p);
+        assert_eq!((r.successes, r.failures.thrown), (64, 0), "{r:?}");
     }
 
     #[test]

@@ -598,6 +598,7 @@ impl Planning<'_> {
                 req.score.mu,
                 crate::grasp::PATCH_TOLERANCE,
                 crate::metrics::lift::MAX_TURN,
+                LiftParams::THROW_TRAVEL,
             ) {
                 Ok(s)
                     if (s.turned > 0.0 || s.slid > 0.0)
