@@ -364,7 +364,7 @@ fn width_jump(
     at: impl Fn(f64) -> Isometry3<f64>,
     (w0, w1): (f64, f64),
     throw: f64,
-    hint: [u32; 2],
+    hints: [&[u32]; 2],
 ) -> f64 {
     let mut stack = vec![(0.0, w0, 1.0, w1, 0u32)];
     while let Some((a, wa, b, wb, depth)) = stack.pop() {
@@ -377,8 +377,8 @@ fn width_jump(
         }
         let mid = (a + b) / 2.0;
         // The triangles touched at the move's start bound each pad's travel.
-        let Some((wm, _, _)) =
-            closed_width_below(mesh, gripper, &at(mid), opening, f64::INFINITY, Some(hint))
+        let Ok((wm, _, _)) =
+            closed_width_below(mesh, gripper, &at(mid), opening, f64::INFINITY, hints)
         else {
             continue;
         };
@@ -397,41 +397,53 @@ pub fn closed_width(
     opening: f64,
 ) -> Option<f64> {
     // No bound: each sweep runs to its first touch.
-    closed_width_below(mesh, gripper, tip_pose, opening, f64::INFINITY, None).map(|(w, _, _)| w)
+    closed_width_below(mesh, gripper, tip_pose, opening, f64::INFINITY, [&[], &[]])
+        .ok()
+        .map(|(w, _, _)| w)
 }
 
+/// Why [`closed_width_below`] found no width below its bound: `Some((finger, triangle))`
+/// when that finger's sweep met `triangle` too early for the width to get below it (a good
+/// hint for closings nearby), `None` otherwise (the bounds from the hints alone showed it, a
+/// finger missed or starts inside).
+type NotBelow = Option<(usize, u32)>;
+
+/// A closing of both pads: the separation of the pad faces (m), the triangle each pad first
+/// touches, and the touched points (tip frame).
+type Closing = (f64, [u32; 2], [Point3<f64>; 2]);
+
 /// [`closed_width`] when it is less than `below` (m), with the triangles the pads first touch
-/// and the touched points (tip frame), else `None`: each finger's sweep stops as soon as it
+/// and the touched points (tip frame), else why not: each finger's sweep stops as soon as it
 /// meets the surface too early for the width to get below that.
 ///
-/// `hint` names a triangle per pad (those touched at a neighbouring pose): where a pad's sweep
-/// meets its hinted triangle bounds its travel from above (the first touch is the least over
-/// all triangles), so when the two bounds already keep the width at `below` or more neither
-/// sweep runs, and finger 0's sweep stops once its travel cannot make up for finger 1's bound.
-/// The answer is the same with any hint or none.
+/// `hints` names triangles per pad (those touched, or met too early, at neighbouring poses):
+/// where a pad's sweep meets each of its hinted triangles bounds its travel from above (the
+/// first touch is the least over all triangles), so when the two least bounds already keep
+/// the width at `below` or more neither sweep runs, and finger 0's sweep stops once its
+/// travel cannot make up for finger 1's bound. The answer is the same with any hints or none.
 fn closed_width_below(
     mesh: &Mesh,
     gripper: &Gripper,
     tip_pose: &Isometry3<f64>,
     opening: f64,
     below: f64,
-    hint: Option<[u32; 2]>,
-) -> Option<(f64, [u32; 2], [Point3<f64>; 2])> {
+    hints: [&[u32]; 2],
+) -> Result<Closing, NotBelow> {
     if !(opening.is_finite() && opening > 0.0) {
-        return None;
+        return Err(None);
     }
     let boxes = gripper.boxes(opening, 0.0);
     let travel_max = ((opening - gripper.min_opening.max(0.0)) / 2.0).max(0.0);
     let sweeps =
         [0, 1].map(|finger| Sweep::new(tip_pose, &boxes[finger], finger, opening, travel_max));
-    // Upper bounds of each pad's travel: its sweep's touch of the hinted triangle.
-    let bound = |finger: usize| {
-        hint.and_then(|h| sweeps[finger].hit_triangle(mesh, h[finger]))
-            .map_or(travel_max, |hit| hit.s.min(travel_max))
-    };
-    let (u0, u1) = (bound(0), bound(1));
+    // Upper bounds of each pad's travel: the least of its sweep's touches of the hinted
+    // triangles (one that cannot touch before the least so far is passed over).
+    let (u0, u1) = (
+        sweeps[0].hinted_travel(mesh, hints[0]),
+        sweeps[1].hinted_travel(mesh, hints[1]),
+    );
     if opening - u0 - u1 >= below {
-        return None;
+        return Err(None);
     }
     // The width is below `below` when the two travels add up to more than `opening - below`.
     let mut need = opening - below;
@@ -440,16 +452,39 @@ fn closed_width_below(
     let mut points = [ORIGIN; 2];
     for (finger, sweep) in sweeps.iter().enumerate() {
         let (rest, within) = if finger == 0 { (u1, u0) } else { (0.0, u1) };
-        let (triangle, hit) = sweep.first_touch_beyond(mesh, need - rest, within)?;
+        let (triangle, hit) = match sweep.first_touch_beyond(mesh, need - rest, within) {
+            Ok(Some(found)) => found,
+            Ok(None) => return Err(None),
+            Err(early) => return Err(Some((finger, early))),
+        };
         if hit.s < -PATCH_TOLERANCE || hit.from_behind {
-            return None;
+            return Err(None);
         }
         width -= hit.s;
         need -= hit.s;
         touched[finger] = triangle;
         points[finger] = hit.point;
     }
-    (width < below).then_some((width, touched, points))
+    if width < below {
+        Ok((width, touched, points))
+    } else {
+        Err(None)
+    }
+}
+
+/// Triangles per pad kept as hints through one settling descent: those the pads touched and
+/// those that showed a move could not narrow the jaws (the latest first).
+const DESCENT_HINTS: usize = 4;
+
+/// Adds `triangle` to a descent's hints of one pad, as the latest, keeping the
+/// [`DESCENT_HINTS`] latest.
+fn remember(hints: &mut Vec<u32>, triangle: u32) {
+    if let Some(k) = hints.iter().position(|&t| t == triangle) {
+        hints.remove(k);
+    } else if hints.len() >= DESCENT_HINTS {
+        hints.pop();
+    }
+    hints.insert(0, triangle);
 }
 
 /// Turning steps of the settling descent (rad), coarse to fine.
@@ -518,7 +553,7 @@ pub fn close_and_settle(
     max_turn: f64,
     throw: f64,
 ) -> Result<Settled, PoseError> {
-    let (first, mut touched) = close_pads_touching(mesh, gripper, tip_pose, opening)?;
+    let (first, touched) = close_pads_touching(mesh, gripper, tip_pose, opening)?;
     let cos_half = mu.atan().cos();
     // Pads that already bear face-on on both sides, on one squeeze line inside both friction
     // cones, are at the width minimum or within the face-on angle of it (the move that would
@@ -554,6 +589,9 @@ pub fn close_and_settle(
     // The move taken last: tried first, as the descent mostly goes on the way it went, so
     // that its width bounds the other moves' closings from the start.
     let mut last: Option<usize> = None;
+    // Hints for each pad's closings: the triangles it touched and those that showed a move
+    // could not narrow the jaws, latest first (a descent mostly meets the same few again).
+    let mut hints: [Vec<u32>; 2] = touched.map(|t| vec![t]);
     while level < SETTLE_STEPS.len() {
         let (step, d) = (SETTLE_STEPS[level], SLIDE_STEPS[level]);
         // The neighbouring configuration of least closed width, if it narrows the jaws by
@@ -592,16 +630,18 @@ pub fn close_and_settle(
                 let tie = if k < b.k { next_up(b.width) } else { b.width };
                 tie.min(enough)
             });
-            if let Some((width, touched, points)) =
-                closed_width_below(mesh, gripper, &next, opening, below, Some(touched))
-            {
-                best = Some(Neighbour {
-                    width,
-                    pose: next,
-                    touched,
-                    points,
-                    k,
-                });
+            match closed_width_below(mesh, gripper, &next, opening, below, [&hints[0], &hints[1]]) {
+                Ok((width, touched, points)) => {
+                    best = Some(Neighbour {
+                        width,
+                        pose: next,
+                        touched,
+                        points,
+                        k,
+                    });
+                }
+                Err(Some((finger, triangle))) => remember(&mut hints[finger], triangle),
+                Err(None) => {}
             }
         }
         match best {
@@ -612,8 +652,9 @@ pub fn close_and_settle(
                 points: q,
                 k,
             }) => {
-                let hint = touched;
-                touched = t;
+                for (h, t) in hints.iter_mut().zip(t) {
+                    remember(h, t);
+                }
                 // While both touched points stay on their pads the jaws cannot close past
                 // them: the width can only jump where one leaves its pad.
                 let inv_next = next.inverse();
@@ -630,7 +671,15 @@ pub fn close_and_settle(
                             from * nalgebra::Translation3::from(axis * (d * t))
                         }
                     };
-                    let jump = width_jump(mesh, gripper, opening, at, (width, w), throw, hint);
+                    let jump = width_jump(
+                        mesh,
+                        gripper,
+                        opening,
+                        at,
+                        (width, w),
+                        throw,
+                        [&hints[0], &hints[1]],
+                    );
                     if jump > 0.0 {
                         return Ok(Settled {
                             closure: first,
@@ -958,6 +1007,19 @@ impl Sweep {
         self.hit_triangle(mesh, i)
     }
 
+    /// An upper bound of the first touch's travel (m): the least travel at which the sweep
+    /// meets one of `triangles`, or the end of its travel (a triangle that cannot be met
+    /// before the least so far is passed over).
+    fn hinted_travel(&self, mesh: &Mesh, triangles: &[u32]) -> f64 {
+        let mut u = self.travel_max;
+        for &t in triangles {
+            if let Some(hit) = self.hit_triangle_below(mesh, t, u) {
+                u = u.min(hit.s);
+            }
+        }
+        u
+    }
+
     /// Where the sweep first meets triangle `i` of `mesh`, if within its travel.
     fn hit_triangle(&self, mesh: &Mesh, i: u32) -> Option<SweepHit> {
         let (tri, n) = self.triangle(mesh, i)?;
@@ -1022,16 +1084,21 @@ impl Sweep {
         )
     }
 
-    /// [`Sweep::first_touch`] when it lies beyond `floor` (m of travel), else `None`: the
-    /// search stops at the first touch found at or before `floor`. `within` (m) bounds the
-    /// first touch from above (a triangle met at that travel, or the travel's end): the search
-    /// starts from it, passing over whatever lies beyond.
-    fn first_touch_beyond(&self, mesh: &Mesh, floor: f64, within: f64) -> Option<(u32, SweepHit)> {
-        let early = std::cell::Cell::new(false);
-        let (triangle, hit) = mesh.trimesh().bvh().find_best(
+    /// [`Sweep::first_touch`] when it lies beyond `floor` (m of travel), else the triangle
+    /// met at or before `floor`: the search stops at the first touch found there. `within`
+    /// (m) bounds the first touch from above (a triangle met at that travel, or the travel's
+    /// end): the search starts from it, passing over whatever lies beyond.
+    fn first_touch_beyond(
+        &self,
+        mesh: &Mesh,
+        floor: f64,
+        within: f64,
+    ) -> Result<Option<(u32, SweepHit)>, u32> {
+        let early = std::cell::Cell::new(None);
+        let found = mesh.trimesh().bvh().find_best(
             within + 2.0 * RIM_EPS,
             |node, best| {
-                if early.get() {
+                if early.get().is_some() {
                     f64::MAX
                 } else {
                     self.node_cost(node, best)
@@ -1039,13 +1106,16 @@ impl Sweep {
             },
             |leaf, best| {
                 let hit = self.hit_triangle_below(mesh, leaf, best)?;
-                if hit.s <= floor {
-                    early.set(true);
+                if hit.s <= floor && early.get().is_none() {
+                    early.set(Some(leaf));
                 }
                 Some(hit)
             },
-        )?;
-        (!early.get()).then_some((triangle, hit))
+        );
+        match early.get() {
+            Some(t) => Err(t),
+            None => Ok(found),
+        }
     }
 
     /// The contact patch when the pad face has travelled `travel`: the surface facing the pad
@@ -1888,7 +1958,7 @@ mod tests {
         let pawn = mesh(crate::shapes::pawn());
         let g = franka();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-        let (mut below, mut above) = (0, 0);
+        let (mut below, mut above, mut named) = (0, 0, 0);
         for _ in 0..300 {
             let mut r = || rng.random_range(-1.0..1.0);
             let y = Vector3::new(1.0, 0.3 * r(), 0.3 * r()).normalize();
@@ -1921,18 +1991,37 @@ mod tests {
             ];
             for bound in [w - 0.003, w - 1e-7, w, w + 1e-7, w + 0.003, 0.1] {
                 for hint in hints {
-                    let got = closed_width_below(&pawn, &g, &p, 0.08, bound, hint)
-                        .map(|(width, _, _)| width);
-                    assert_eq!(got, (w < bound).then_some(w), "width {w}, bound {bound}");
-                    if got.is_some() {
-                        below += 1;
-                    } else {
-                        above += 1;
+                    // One triangle per pad, and those with others after them.
+                    let one = hint.map_or([vec![], vec![]], |h| h.map(|t| vec![t]));
+                    let many = hint.map_or([vec![], vec![]], |h| h.map(|t| vec![t, 0, 1, 2]));
+                    for h in [one, many] {
+                        let answer = closed_width_below(&pawn, &g, &p, 0.08, bound, [&h[0], &h[1]]);
+                        // A triangle named as meeting a pad too early is met by that pad's
+                        // sweep, no earlier than its first touch.
+                        if let Err(Some((f, t))) = answer {
+                            let boxes = g.boxes(0.08, 0.0);
+                            let sweep =
+                                Sweep::new(&p, &boxes[f], f, 0.08, (0.08 - g.min_opening) / 2.0);
+                            let first = sweep.first_touch(&pawn).map(|(_, hit)| hit.s);
+                            let met = sweep.hit_triangle(&pawn, t).map(|hit| hit.s);
+                            assert!(met.is_some() && first <= met, "{first:?} {met:?}");
+                            named += 1;
+                        }
+                        let got = answer.ok().map(|(width, _, _)| width);
+                        assert_eq!(got, (w < bound).then_some(w), "width {w}, bound {bound}");
+                        if got.is_some() {
+                            below += 1;
+                        } else {
+                            above += 1;
+                        }
                     }
                 }
             }
         }
-        assert!(below > 100 && above > 100, "{below} {above}");
+        assert!(
+            below > 100 && above > 100 && named > 100,
+            "{below} {above} {named}"
+        );
     }
 
     #[test]
@@ -1983,8 +2072,8 @@ mod tests {
                 let Ok(c) = close_pads(&m, &g, &p, 0.08) else {
                     continue;
                 };
-                let Some((w, _, points)) =
-                    closed_width_below(&m, &g, &p, 0.08, f64::INFINITY, None)
+                let Ok((w, _, points)) =
+                    closed_width_below(&m, &g, &p, 0.08, f64::INFINITY, [&[], &[]])
                 else {
                     continue;
                 };
