@@ -900,6 +900,28 @@ impl Sweep {
         s0 + RIM_EPS
     }
 
+    /// Whether every corner of triangle `i` of `mesh` lies below `y.0` or every one above
+    /// `y.1` (tip-frame y, m) by more than [`RIM_EPS`]: from the corners' distances along the
+    /// tip frame's y axis alone (a triangle this rejects is outside the slab whatever the
+    /// rounding of [`Sweep::triangle`]'s transform, which is far below the slack).
+    fn beyond_slab(&self, mesh: &Mesh, i: u32, y: (f64, f64)) -> bool {
+        let tm = mesh.trimesh();
+        let Some(t) = tm.indices().get(i as usize) else {
+            return false;
+        };
+        let (o, axis) = (self.pose.translation.vector, self.axes[1]);
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for &k in t {
+            let Some(p) = tm.vertices().get(k as usize) else {
+                return false;
+            };
+            let d = axis.dot(&(p.coords - o));
+            lo = lo.min(d);
+            hi = hi.max(d);
+        }
+        hi < y.0 - RIM_EPS || lo > y.1 + RIM_EPS
+    }
+
     /// Triangle `i` of `mesh` in the tip frame, with its outward normal (not normalised: its
     /// length is twice the area).
     #[inline(always)]
@@ -1243,6 +1265,12 @@ impl PatchSum {
 
     /// Adds the part of triangle `t` facing the pad inside its footprint and the slab.
     fn triangle(&mut self, sweep: &Sweep, mesh: &Mesh, t: u32) {
+        // A triangle whose corners all lie beyond one side of the slab, by more than any
+        // rounding of the full transform below could move them, has nothing in it: passed
+        // over from the corners' tip-frame y alone.
+        if sweep.beyond_slab(mesh, t, self.box_bounds[2]) {
+            return;
+        }
         let Some((tri, n)) = sweep.triangle(mesh, t) else {
             return;
         };
@@ -1790,6 +1818,39 @@ mod tests {
             }
         }
         assert!(compared > 100, "{compared}");
+    }
+
+    #[test]
+    fn a_triangle_passed_over_as_beyond_the_slab_has_no_corner_in_it() {
+        // The quick test from distances along the tip frame's y axis against the corners in
+        // the tip frame, on the pawn at random poses and slabs.
+        use rand::{Rng, SeedableRng};
+        let pawn = mesh(crate::shapes::pawn());
+        let g = franka();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (mut passed, mut kept) = (0, 0);
+        for _ in 0..20 {
+            let mut r = || rng.random_range(-1.0..1.0);
+            let y = Vector3::new(1.0, 0.3 * r(), 0.3 * r()).normalize();
+            let z = Vector3::new(0.3 * r(), 0.3 * r(), -1.0);
+            let z = z - y * y.dot(&z);
+            let p = pose([0.005 * r(), 0.005 * r(), 0.03 + 0.02 * r()], y, z);
+            let sweep = Sweep::new(&p, &g.boxes(0.08, 0.0)[0], 0, 0.08, 0.03);
+            let (y0, y1) = (0.01 * r(), 0.01 * r());
+            let slab = (y0.min(y1), y0.max(y1));
+            for t in 0..pawn.triangles().len() as u32 {
+                let (tri, _) = sweep.triangle(&pawn, t).unwrap();
+                if sweep.beyond_slab(&pawn, t, slab) {
+                    let below = tri.iter().all(|q| q.y < slab.0);
+                    let above = tri.iter().all(|q| q.y > slab.1);
+                    assert!(below || above, "{tri:?} {slab:?}");
+                    passed += 1;
+                } else {
+                    kept += 1;
+                }
+            }
+        }
+        assert!(passed > 1000 && kept > 1000, "{passed} {kept}");
     }
 
     /// A solid of revolution about z (metres): a 20 mm radius body to z = 30 mm, a taper to
