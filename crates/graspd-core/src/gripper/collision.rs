@@ -311,6 +311,26 @@ impl<'a> CollisionChecker<'a> {
             })
     }
 
+    /// The index of a box of `boxes` at `tip_pose` that collides, if any: box `first`
+    /// (when there is one) is checked before the others, which go in order. Whether one does
+    /// is [`collides`](Self::collides)'s answer; checking first the box that collided at a
+    /// neighbouring pose (the palm along a run of approach directions, say) stops the search
+    /// before the free boxes' surface tests.
+    pub fn colliding_box(
+        &self,
+        boxes: &[GripperBox],
+        tip_pose: &Isometry3<f64>,
+        first: usize,
+    ) -> Option<usize> {
+        std::iter::once(first)
+            .filter(|&k| k < boxes.len())
+            .chain((0..boxes.len()).filter(|&k| k != first))
+            .find(|&k| {
+                self.collides(std::slice::from_ref(&boxes[k]), tip_pose)
+                    .is_some()
+            })
+    }
+
     /// What the single box `b` at `tip_pose` collides with, if anything (plane first).
     pub fn box_collides(&self, b: &GripperBox, tip_pose: &Isometry3<f64>) -> Option<Obstacle> {
         self.collides(std::slice::from_ref(b), tip_pose)
@@ -470,6 +490,43 @@ mod tests {
     use parry3d_f64::query::details::intersection_test_cuboid_triangle;
     use parry3d_f64::shape::{Cuboid, Triangle};
     use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn the_box_found_colliding_first_agrees_with_the_whole_check() {
+        // The pawn on its base plane, the Franka hand at random poses around it: a box is
+        // named exactly when the boxes collide, whichever is checked first, and the box
+        // named collides on its own.
+        use super::{CollisionChecker, SupportPlane};
+        use crate::gripper::Gripper;
+        use crate::mesh::{Mesh, RepairOptions};
+        let pawn = Mesh::from_raw(crate::shapes::pawn(), &RepairOptions::default()).unwrap();
+        let plane = SupportPlane::new(Point3::origin(), Vector3::z());
+        let checker = CollisionChecker::new(&pawn, plane);
+        let boxes = Gripper::preset("franka-hand").unwrap().boxes(0.06, 0.02);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let (mut free, mut hit) = (0, 0);
+        for _ in 0..400 {
+            let mut r = || rng.random_range(-1.0..1.0);
+            let pose = Isometry3::new(
+                Vector3::new(0.06 * r(), 0.06 * r(), 0.05 + 0.06 * r()),
+                Vector3::new(3.0 * r(), 3.0 * r(), 3.0 * r()),
+            );
+            let whole = checker.collides(&boxes, &pose).is_some();
+            for first in 0..=boxes.len() {
+                let named = checker.colliding_box(&boxes, &pose, first);
+                assert_eq!(named.is_some(), whole, "{pose:?} first {first}");
+                if let Some(k) = named {
+                    assert!(checker.collides(&boxes[k..=k], &pose).is_some());
+                }
+            }
+            if whole {
+                hit += 1;
+            } else {
+                free += 1;
+            }
+        }
+        assert!(free > 50 && hit > 50, "{free} {hit}");
+    }
 
     #[test]
     fn triangle_box_test_matches_parry() {

@@ -55,6 +55,7 @@ use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3
 use rand::Rng;
 use rand_distr::StandardNormal;
 use serde::Serialize;
+use std::cell::Cell;
 use std::sync::atomic::AtomicBool;
 
 /// Parameters of [`lift_probability`].
@@ -294,7 +295,7 @@ pub fn nominal_lift(
     opening: f64,
     p: &LiftParams,
 ) -> f64 {
-    let Ok(closure) = settle_at(mesh, checker, gripper, pose, opening, p) else {
+    let Ok(closure) = settle_at(mesh, checker, gripper, pose, opening, p, &Cell::new(0)) else {
         return 0.0;
     };
     let Hold::Holds(usage) = hold(&closure, p) else {
@@ -353,6 +354,8 @@ enum Outcome {
 /// brought it against the palm (collision). The open gripper may graze the surface by up to
 /// [`PATCH_TOLERANCE`] (its boxes shrunk by that much), the pads' compliance, as a pad within
 /// it of the surface touches from the start ([`close_pads`](crate::grasp::close_pads)).
+/// `hit` names the open gripper's box that collided last (checked first; updated when one
+/// collides): the answer is the same whichever it names.
 ///
 /// [`PATCH_TOLERANCE`]: crate::grasp::PATCH_TOLERANCE
 fn settle_at(
@@ -362,12 +365,15 @@ fn settle_at(
     pose: &Isometry3<f64>,
     opening: f64,
     p: &LiftParams,
+    hit: &Cell<usize>,
 ) -> Result<PadClosure, Outcome> {
     let mut open = gripper.boxes(opening, 0.0);
     for b in &mut open {
         b.half_extents -= Vector3::repeat(crate::grasp::PATCH_TOLERANCE);
     }
-    if checker.collides(&open, pose).is_some() {
+    // The box that collided in the last sample is checked first.
+    if let Some(k) = checker.colliding_box(&open, pose, hit.get()) {
+        hit.set(k);
         return Err(Outcome::Collision);
     }
     let settled = close_and_settle(
@@ -399,6 +405,7 @@ fn settle_at(
 }
 
 /// One perturbed sample of the grasp at `pose` with `opening`.
+#[allow(clippy::too_many_arguments)]
 fn sample(
     mesh: &Mesh,
     checker: &CollisionChecker,
@@ -407,12 +414,13 @@ fn sample(
     opening: f64,
     p: &LiftParams,
     rng: &mut impl Rng,
+    hit: &Cell<usize>,
 ) -> Outcome {
     let t = normal3(rng, p.sigma);
     let w = normal3(rng, p.rotation_sigma);
     let q =
         pose * Isometry3::from_parts(Translation3::from(t), UnitQuaternion::from_scaled_axis(w));
-    let closure = match settle_at(mesh, checker, gripper, &q, opening, p) {
+    let closure = match settle_at(mesh, checker, gripper, &q, opening, p, hit) {
         Ok(c) => c,
         Err(o) => return o,
     };
@@ -481,7 +489,8 @@ pub fn lift_probability_until(
         SALT,
         stop,
         |rng, _, count| {
-            tally((0..count).map(|_| sample(mesh, checker, gripper, pose, opening, p, rng)))
+            let hit = Cell::new(0);
+            tally((0..count).map(|_| sample(mesh, checker, gripper, pose, opening, p, rng, &hit)))
         },
     );
     let (successes, failures) = chunks
@@ -514,7 +523,12 @@ pub fn lift_successes(
             let start = c * LIFT_CHUNK;
             let count = LIFT_CHUNK.min(p.samples.saturating_sub(start));
             let mut rng = chunk_rng(p.seed, SALT, c);
-            tally((0..count).map(|_| sample(mesh, checker, gripper, pose, opening, p, &mut rng))).0
+            let hit = Cell::new(0);
+            tally(
+                (0..count)
+                    .map(|_| sample(mesh, checker, gripper, pose, opening, p, &mut rng, &hit)),
+            )
+            .0
         })
         .sum()
 }

@@ -201,6 +201,8 @@ impl Planning<'_> {
                 let d = (c[1].point - c[0].point).norm();
                 let opening = req.gripper.pregrasp_opening(d).unwrap_or(d);
                 let boxes = req.gripper.boxes(opening, req.standoff);
+                // The box that collided at the last direction checked, checked first.
+                let mut hit = 0;
                 // 0, +step, -step, +2 step, ...: nearest the most downward first.
                 let theta = (0..DIRECTIONS)
                     .map(|k| {
@@ -216,7 +218,13 @@ impl Planning<'_> {
                         !self.cancelled()
                             && z.dot(&up) <= 1e-12
                             && cone.is_none_or(|(dir, cos_max)| z.dot(&dir) >= cos_max)
-                            && checker.collides(&boxes, &ring.pose(t)).is_none()
+                            && match checker.colliding_box(&boxes, &ring.pose(t), hit) {
+                                Some(k) => {
+                                    hit = k;
+                                    false
+                                }
+                                None => true,
+                            }
                     })
                     .unwrap_or(0.0);
                 (contact_grasp(c, &req.gripper, &ring, theta), theta)
