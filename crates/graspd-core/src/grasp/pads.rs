@@ -158,7 +158,7 @@ pub fn close_pads(
     tip_pose: &Isometry3<f64>,
     opening: f64,
 ) -> Result<PadClosure, PoseError> {
-    close_pads_touching(mesh, gripper, tip_pose, opening).map(|(c, _)| c)
+    close_pads_touching(mesh, gripper, tip_pose, opening, None).map(|(c, _)| c)
 }
 
 /// One finger's sweep from the opening and its first touch (see the module docs). A finger
@@ -205,12 +205,16 @@ fn sweep_finger(
     Ok((sweep, triangle, hit))
 }
 
-/// [`close_pads`] with the index of the triangle each pad first touched.
+/// [`close_pads`] with the index of the triangle each pad first touched. With `touched`, the
+/// triangles each pad's sweep first meets at `tip_pose` are known (a closing at the same pose,
+/// [`closed_width_below`], found them, neither inside nor from behind): the pads' touches are
+/// read from them rather than searched for again.
 fn close_pads_touching(
     mesh: &Mesh,
     gripper: &Gripper,
     tip_pose: &Isometry3<f64>,
     opening: f64,
+    touched: Option<[u32; 2]>,
 ) -> Result<(PadClosure, [u32; 2]), PoseError> {
     if !(opening.is_finite() && opening > 0.0) {
         return Err(PoseError::Opening(opening));
@@ -218,7 +222,15 @@ fn close_pads_touching(
     let boxes = gripper.boxes(opening, 0.0);
     let travel_max = ((opening - gripper.min_opening.max(0.0)) / 2.0).max(0.0);
     let close = |finger: usize, b: &GripperBox| -> Result<(PadContact, u32), PoseError> {
-        let (sweep, triangle, hit) = sweep_finger(mesh, tip_pose, b, finger, opening, travel_max)?;
+        let known = touched.and_then(|t| {
+            let sweep = Sweep::new(tip_pose, b, finger, opening, travel_max);
+            let hit = sweep.hit_triangle(mesh, t[finger])?;
+            Some((sweep, t[finger], hit))
+        });
+        let (sweep, triangle, hit) = match known {
+            Some(found) => found,
+            None => sweep_finger(mesh, tip_pose, b, finger, opening, travel_max)?,
+        };
         let travel = hit.s;
         let dir = tip_pose.rotation * Vector3::new(0.0, sweep.side, 0.0);
         // The object's outward contact normal: the pad's own (reversed) where the pad's face
@@ -553,7 +565,7 @@ pub fn close_and_settle(
     max_turn: f64,
     throw: f64,
 ) -> Result<Settled, PoseError> {
-    let (first, touched) = close_pads_touching(mesh, gripper, tip_pose, opening)?;
+    let (first, touched) = close_pads_touching(mesh, gripper, tip_pose, opening, None)?;
     let cos_half = mu.atan().cos();
     // Pads that already bear face-on on both sides, on one squeeze line inside both friction
     // cones, are at the width minimum or within the face-on angle of it (the move that would
@@ -592,6 +604,8 @@ pub fn close_and_settle(
     // Hints for each pad's closings: the triangles it touched and those that showed a move
     // could not narrow the jaws, latest first (a descent mostly meets the same few again).
     let mut hints: [Vec<u32>; 2] = touched.map(|t| vec![t]);
+    // The triangles the pads first touch at `pose`.
+    let mut at_pose = touched;
     while level < SETTLE_STEPS.len() {
         let (step, d) = (SETTLE_STEPS[level], SLIDE_STEPS[level]);
         // The neighbouring configuration of least closed width, if it narrows the jaws by
@@ -652,6 +666,7 @@ pub fn close_and_settle(
                 points: q,
                 k,
             }) => {
+                at_pose = t;
                 for (h, t) in hints.iter_mut().zip(t) {
                     remember(h, t);
                 }
@@ -721,7 +736,7 @@ pub fn close_and_settle(
         }
     }
     let closure = if turned > 0.0 || slid > 0.0 {
-        close_pads(mesh, gripper, &pose, opening)?
+        close_pads_touching(mesh, gripper, &pose, opening, Some(at_pose))?.0
     } else {
         first
     };
@@ -1821,6 +1836,58 @@ mod tests {
     }
 
     #[test]
+    fn pads_read_from_the_triangles_a_closing_found_close_as_when_searched() {
+        // The settling descent closes the pads at its last pose from the triangles its last
+        // closing found there (with hints, so from a tighter bound): the same closure as the
+        // pads' own search, on flat faces split into many triangles (every point of a face
+        // square to the pad ties) and on the pawn, at poses square to the faces and tilted.
+        use rand::{Rng, SeedableRng};
+        let split = mesh(crate::shapes::box_mesh_subdivided(
+            Vector3::new(0.05, 0.04, 0.06),
+            23,
+        ));
+        let pawn = mesh(crate::shapes::pawn());
+        let g = franka();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let mut compared = 0;
+        for (m, centre) in [(&split, [0.0, 0.0, 0.03]), (&pawn, [0.0, 0.0, 0.03])] {
+            for k in 0..80 {
+                let tilt = if k % 4 == 0 { 0.0 } else { 0.15 };
+                let mut r = || rng.random_range(-1.0..1.0) * tilt;
+                let y = Vector3::new(1.0, r(), r());
+                let z = Vector3::new(r(), r(), -1.0);
+                let z = (z - y.normalize() * y.normalize().dot(&z)).normalize();
+                let c = [
+                    centre[0] + 0.01 * r(),
+                    centre[1] + 0.01 * r(),
+                    centre[2] + 0.01 * r(),
+                ];
+                let p = pose(c, y, z);
+                let Ok(full) = close_pads(m, &g, &p, 0.08) else {
+                    continue;
+                };
+                let turned = Isometry3::rotation_wrt_point(
+                    UnitQuaternion::from_scaled_axis(p.rotation * Vector3::x() * 0.05),
+                    p * Point3::origin(),
+                ) * p;
+                let near = close_pads_touching(m, &g, &turned, 0.08, None)
+                    .map_or([vec![], vec![]], |(_, t)| t.map(|t| vec![t]));
+                for hints in [[vec![], vec![]], near] {
+                    let Ok((_, t, _)) =
+                        closed_width_below(m, &g, &p, 0.08, f64::INFINITY, [&hints[0], &hints[1]])
+                    else {
+                        panic!("the pads close at {p:?}");
+                    };
+                    let (read, _) = close_pads_touching(m, &g, &p, 0.08, Some(t)).unwrap();
+                    assert_eq!(read, full, "{p:?}");
+                    compared += 1;
+                }
+            }
+        }
+        assert!(compared > 200, "{compared}");
+    }
+
+    #[test]
     fn a_triangle_passed_over_as_beyond_the_slab_has_no_corner_in_it() {
         // The quick test from distances along the tip frame's y axis against the corners in
         // the tip frame, on the pawn at random poses and slabs.
@@ -2042,10 +2109,10 @@ mod tests {
             ) * p;
             let hints = [
                 None,
-                close_pads_touching(&pawn, &g, &p, 0.08)
+                close_pads_touching(&pawn, &g, &p, 0.08, None)
                     .ok()
                     .map(|(_, t)| t),
-                close_pads_touching(&pawn, &g, &turned, 0.08)
+                close_pads_touching(&pawn, &g, &turned, 0.08, None)
                     .ok()
                     .map(|(_, t)| t),
                 Some([0, 1]),
