@@ -388,7 +388,8 @@ fn width_jump(
             return fall;
         }
         let mid = (a + b) / 2.0;
-        // The triangles touched at the move's start bound each pad's travel.
+        // The descent's hints (the triangles touched at the move's ends among them) bound
+        // each pad's travel.
         let Ok((wm, _, _)) =
             closed_width_below(mesh, gripper, &at(mid), opening, f64::INFINITY, hints)
         else {
